@@ -1,0 +1,325 @@
+"""Time integration with an adaptive step, one evaluation of the right-hand side per step.
+
+verlet (Monaghan 1989, as in DualSPHysics), for the continuity equation:
+    v^(n+1) = v^(n-1) + 2 dt a^n,  rho^(n+1) = rho^(n-1) + 2 dt D^n,  x^(n+1) = x^n + dt v^n + dt^2/2 a^n,
+    and every 40th step an Euler step (v^n, rho^n in place of v^(n-1), rho^(n-1)) to keep the two
+    interleaved leapfrog sequences together.
+kdk (kick-drift-kick, velocity Verlet), for summation density, where rho is a function of positions:
+    v^(n+1/2) = v^n + dt/2 a^n,  x^(n+1) = x^n + dt v^(n+1/2),  a^(n+1) at x^(n+1),  v^(n+1) = v^(n+1/2) + dt/2 a^(n+1).
+Why not kdk with the continuity equation: rho and v then both take "kicks" from derivatives of the same
+state, which for the acoustic pair (drho/dt ~ -div v, dv/dt ~ -grad p) is an explicit Euler step and
+grows without bound (measured here: kinetic energy x4 every 25 steps in a periodic box at CFL 0.25).
+
+Guard rails stop the run with `Unstable` (step, time, quantity, particle ids): a non-finite value, a
+fluid particle through a wall or out of the domain, dt below `dt_collapse` times the first dt, or
+max |rho/rho0 - 1| above `max_density_error`.
+"""
+import math
+import time
+
+import numpy as np
+from numba import njit, prange
+
+from . import neighbours as nb
+from .scheme import build_step, params
+from .state import FLUID, build_particles, extended_box
+from .timestep import time_step
+
+
+VERLET_EULER_EVERY = 40
+
+
+class Unstable(RuntimeError):
+    """The run went unstable; `.info` has step, t, quantity, value and particle ids."""
+
+    def __init__(self, message, **info):
+        super().__init__(message)
+        self.info = info
+
+
+@njit(cache=True, parallel=True)
+def kick(vel, acc, rho, drho, fl, dt, continuity):
+    dim, n = vel.shape
+    for i in prange(n):
+        if fl[i] > 0.0:
+            for k in range(dim):
+                vel[k, i] += dt * acc[k, i]
+            if continuity:
+                rho[i] += dt * drho[i]
+
+
+@njit(cache=True, parallel=True)
+def verlet_update(pos, vel, vel_prev, rho, rho_prev, acc, drho, fl, dt, euler, lo, length, periodic):
+    dim, n = pos.shape
+    for i in prange(n):
+        if fl[i] == 0.0:
+            continue
+        for k in range(dim):
+            v = vel[k, i]
+            x = pos[k, i] + dt * v + 0.5 * dt * dt * acc[k, i]
+            if periodic[k]:
+                if x < lo[k]:
+                    x += length[k]
+                elif x >= lo[k] + length[k]:
+                    x -= length[k]
+            pos[k, i] = x
+            vel[k, i] = (v if euler else vel_prev[k, i]) + (1.0 if euler else 2.0) * dt * acc[k, i]
+            vel_prev[k, i] = v
+        r = rho[i]
+        rho[i] = (r if euler else rho_prev[i]) + (1.0 if euler else 2.0) * dt * drho[i]
+        rho_prev[i] = r
+
+
+@njit(cache=True, parallel=True)
+def drift(pos, vel, fl, dt, lo, length, periodic):
+    dim, n = pos.shape
+    for i in prange(n):
+        if fl[i] > 0.0:
+            for k in range(dim):
+                x = pos[k, i] + dt * vel[k, i]
+                if periodic[k]:
+                    if x < lo[k]:
+                        x += length[k]
+                    elif x >= lo[k] + length[k]:
+                        x -= length[k]
+                pos[k, i] = x
+
+
+@njit(cache=True)
+def fluid_stats(pos, vel, acc, rho, mass, fl, rho0, lo, hi, periodic):
+    """Reductions over fluid particles: umax, amax, ekin, momentum (3), mass, max |rho/rho0 - 1|,
+    index of the worst density, first non-finite index, first index outside the domain, its axis."""
+    dim, n = pos.shape
+    umax = 0.0
+    amax = 0.0
+    ekin = 0.0
+    mom = np.zeros(3)
+    mtot = 0.0
+    derr = 0.0
+    iderr = -1
+    bad = -1
+    out = -1
+    out_axis = -1
+    for i in range(n):
+        if fl[i] == 0.0:
+            continue
+        u2 = 0.0
+        a2 = 0.0
+        finite = math.isfinite(rho[i])
+        for k in range(dim):
+            u2 += vel[k, i] * vel[k, i]
+            a2 += acc[k, i] * acc[k, i]
+            mom[k] += mass[i] * vel[k, i]
+            finite = finite and math.isfinite(pos[k, i]) and math.isfinite(vel[k, i])
+            if out < 0 and not periodic[k] and (pos[k, i] < lo[k] or pos[k, i] > hi[k]):
+                out = i
+                out_axis = k
+        if not finite and bad < 0:
+            bad = i
+        umax = max(umax, math.sqrt(u2))
+        amax = max(amax, math.sqrt(a2))
+        ekin += 0.5 * mass[i] * u2
+        mtot += mass[i]
+        e = abs(rho[i] / rho0 - 1.0)
+        if e > derr:
+            derr = e
+            iderr = i
+    return umax, amax, ekin, mom, mtot, derr, iderr, bad, out, out_axis
+
+
+class Simulation:
+    """One scene's particles, grid and compiled step; `run()` advances it to t_end."""
+
+    def __init__(self, scene, particles=None):
+        self.scene = scene
+        self.P = particles if particles is not None else build_particles(scene)
+        self.dim = scene.dim
+        g = scene["geometry"]
+        self.lo = np.zeros(3)
+        self.hi = np.zeros(3)
+        self.lo[: self.dim], self.hi[: self.dim] = g["domain_min"], g["domain_max"]
+        self.periodic = np.zeros(3, dtype=np.bool_)
+        self.periodic[: self.dim] = g["periodic"]
+        self.length = self.hi - self.lo
+        self.prm = params(scene)
+        elo, ehi = extended_box(scene)
+        self.grid = nb.make_grid(elo, ehi, self.prm[0], g["periodic"], self.dim)
+        self._check_inside()
+        t0 = time.perf_counter()
+        self.mod = build_step(scene)
+        self.build_time = time.perf_counter() - t0
+        n = self.P.n
+        self.acc = np.zeros((self.dim, n))
+        self.drho = np.zeros(n)
+        self.vel_prev = self.P.vel.copy()
+        self.rho_prev = self.P.rho.copy()
+        self.nhat = np.zeros((self.dim, n))
+        self.nmag = np.zeros(n)
+        self.start = None
+        self.t = 0.0
+        self.steps = 0
+        self.dt = None
+        self.dt0 = None
+        self.dt_limit = ""
+        self.continuity = scene["physics"]["density"] == "continuity"
+        self.has_st = scene["physics"]["surface_tension"] != "none"
+        self.stats = None
+        self.compile_time = 0.0
+
+    def _check_inside(self):
+        P = self.P
+        f = P.tag == FLUID
+        for k in range(self.dim):
+            bad = f & ((P.pos[k] < self.lo[k] - 1e-12) | (P.pos[k] > self.hi[k] + 1e-12))
+            if bad.any():
+                raise ValueError(f"{bad.sum()} fluid particles outside the domain on axis {'xyz'[k]} "
+                                 f"(ids {P.ids[bad][:5].tolist()})")
+
+    # ---- one evaluation of the right-hand side --------------------------------------------------
+    def sort(self):
+        P, G = self.P, self.grid
+        cid = nb.cell_ids(P.pos, G.lo, G.cell, G.ncell)
+        order, self.start = nb.counting_sort(cid, G.n_cells)
+        for name in ("pos", "vel"):
+            a = getattr(P, name)
+            out = np.empty_like(a)
+            nb.gather_rows(a, order, out)
+            setattr(P, name, out)
+        for name in ("acc", "vel_prev"):
+            out = np.empty_like(getattr(self, name))
+            nb.gather_rows(getattr(self, name), order, out)
+            setattr(self, name, out)
+        for name in ("rho", "p", "mass", "tag", "fl", "ids"):
+            a = getattr(P, name)
+            out = np.empty_like(a)
+            nb.gather(a, order, out)
+            setattr(P, name, out)
+        for name in ("drho", "rho_prev"):
+            out = np.empty_like(getattr(self, name))
+            nb.gather(getattr(self, name), order, out)
+            setattr(self, name, out)
+
+    def evaluate(self):
+        """Sort by cell, then density (summation), EOS, walls, normals, forces: fills acc, drho."""
+        P, G, m, prm = self.P, self.grid, self.mod, self.prm
+        self.sort()
+        args = (self.start, G.lo, G.cell, G.ncell, prm)
+        if not self.continuity:
+            m.density_summation(P.pos, P.mass, P.fl, P.rho, *args)
+        m.equation_of_state(P.rho, P.fl, P.p, prm)
+        m.wall_extrapolation(P.pos, P.vel, P.rho, P.p, P.fl, *args)
+        if self.has_st:
+            m.colour_normals(P.pos, P.mass, P.rho, P.fl, *args, self.nhat, self.nmag)
+        m.interactions(P.pos, P.vel, P.rho, P.p, P.mass, P.fl, self.nhat, self.nmag, *args,
+                       self.acc, self.drho)
+
+    # ---- time stepping ---------------------------------------------------------------------------
+    def update_stats(self):
+        P = self.P
+        s = fluid_stats(P.pos, P.vel, self.acc, P.rho, P.mass, P.fl, self.scene["fluid"]["rho0"],
+                        self.lo, self.hi, self.periodic)
+        keys = ("umax", "amax", "ekin", "momentum", "mass", "density_error", "i_density", "i_nonfinite",
+                "i_outside", "outside_axis")
+        self.stats = dict(zip(keys, s))
+        return self.stats
+
+    def check(self):
+        s, P, nu = self.stats, self.P, self.scene["numerics"]
+        where = dict(step=self.steps, t=self.t)
+        if s["i_nonfinite"] >= 0 or not math.isfinite(s["amax"]):
+            i = max(s["i_nonfinite"], 0)
+            raise Unstable(f"non-finite position, velocity or density at step {self.steps}, t = {self.t:.6g} s "
+                           f"(particle id {P.ids[i]})", quantity="nonfinite", ids=[int(P.ids[i])], **where)
+        if s["i_outside"] >= 0:
+            i, k = s["i_outside"], s["outside_axis"]
+            walls = self.scene["geometry"]["walls"]
+            side = "-" if P.pos[k, i] < self.lo[k] else "+"
+            face = "xyz"[k] + side
+            what = "went through the wall" if face in walls else "left the domain through the open face"
+            raise Unstable(f"fluid particle id {P.ids[i]} {what} {face} at step {self.steps}, "
+                           f"t = {self.t:.6g} s ({'xyz'[k]} = {P.pos[k, i]:.6g} m)",
+                           quantity="escape", face=face, ids=[int(P.ids[i])], **where)
+        if s["density_error"] > nu["max_density_error"]:
+            i = s["i_density"]
+            raise Unstable(f"density error max |rho/rho0 - 1| = {s['density_error']:.3g} exceeds "
+                           f"{nu['max_density_error']:g} at step {self.steps}, t = {self.t:.6g} s "
+                           f"(particle id {P.ids[i]})", quantity="density_error",
+                           value=float(s["density_error"]), ids=[int(P.ids[i])], **where)
+        if self.dt0 is not None and self.dt < nu["dt_collapse"] * self.dt0:
+            raise Unstable(f"time step collapsed: dt = {self.dt:.3g} s < {nu['dt_collapse']:g} x initial "
+                           f"dt {self.dt0:.3g} s at step {self.steps}, t = {self.t:.6g} s "
+                           f"(limit: {self.dt_limit})", quantity="dt_collapse", value=self.dt, ids=[], **where)
+
+    def initialise(self):
+        t0 = time.perf_counter()
+        self.evaluate()
+        self.compile_time = time.perf_counter() - t0 + self.build_time
+        self.update_stats()
+        self.check()
+
+    def step(self, t_stop=None):
+        """Advance one adaptive step (shortened to land on t_stop)."""
+        s = self.stats
+        dt, self.dt_limit = time_step(self.scene, s["umax"], s["amax"])
+        if self.dt0 is None:
+            self.dt0 = dt
+        if t_stop is not None and self.t + dt > t_stop:
+            dt = max(t_stop - self.t, 1e-300)
+            self.dt_limit = "output"
+        self.dt = dt
+        P = self.P
+        if self.scene["numerics"]["integrator"] == "kdk":
+            kick(P.vel, self.acc, P.rho, self.drho, P.fl, 0.5 * dt, False)
+            drift(P.pos, P.vel, P.fl, dt, self.lo, self.length, self.periodic)
+            self.evaluate()
+            kick(P.vel, self.acc, P.rho, self.drho, P.fl, 0.5 * dt, False)
+        else:
+            euler = self.steps % VERLET_EULER_EVERY == 0
+            verlet_update(P.pos, P.vel, self.vel_prev, P.rho, self.rho_prev, self.acc, self.drho, P.fl,
+                          dt, euler, self.lo, self.length, self.periodic)
+            self.evaluate()
+        self.t += dt
+        self.steps += 1
+        self.update_stats()
+        if self.dt_limit != "output":
+            self.check()
+
+    def diagnostics_row(self):
+        s = self.stats
+        row = dict(t=self.t, step=self.steps, dt=self.dt or 0.0, dt_limit=self.dt_limit, ekin=s["ekin"],
+                   mass=s["mass"], density_error=s["density_error"], umax=s["umax"], amax=s["amax"],
+                   n_fluid=self.P.n_fluid, n_wall=self.P.n - self.P.n_fluid)
+        for k in range(self.dim):
+            row["momentum_" + "xyz"[k]] = s["momentum"][k]
+        return row
+
+
+def run(sim, t_end=None, output_times=(), on_output=None, progress=None):
+    """Advance `sim` to t_end, landing exactly on each output time and calling on_output(sim) there.
+
+    `progress(sim, t_end, wall_seconds)` is called about every second of wall time.
+    """
+    t_end = sim.scene["numerics"]["t_end"] if t_end is None else t_end
+    if sim.stats is None:
+        sim.initialise()
+    if on_output is not None and sim.t == 0.0:
+        on_output(sim)
+    times = [t for t in sorted(output_times) if t > sim.t + 1e-12 and t <= t_end + 1e-12]
+    if not times or times[-1] < t_end - 1e-12:
+        times.append(t_end)
+    max_steps = sim.scene["numerics"]["max_steps"]
+    t_wall = time.perf_counter()
+    last = t_wall
+    for t_out in times:
+        while sim.t < t_out - 1e-12 * max(1.0, t_out):
+            if sim.steps >= max_steps:
+                raise Unstable(f"max_steps = {max_steps} reached at t = {sim.t:.6g} s", quantity="max_steps",
+                               step=sim.steps, t=sim.t, ids=[])
+            sim.step(t_out)
+            now = time.perf_counter()
+            if progress is not None and now - last > 1.0:
+                progress(sim, t_end, now - t_wall)
+                last = now
+        if on_output is not None:
+            on_output(sim)
+    return sim

@@ -1,0 +1,80 @@
+"""Outputs: particles as VTK PolyData (.vtp) with a ParaView .pvd series, tables as CSV, JSON.
+
+Every file is written atomically (a temporary file in the same folder, then os.replace), so a run
+that is killed never leaves a truncated file.
+"""
+import json
+import os
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+
+
+@contextmanager
+def atomic_path(path, suffix=""):
+    """Yield a temporary path beside `path`; on success it replaces `path`."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=suffix or path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_text(path, text):
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+
+
+def write_json(path, obj):
+    write_text(path, json.dumps(obj, indent=2, default=_json_default) + "\n")
+
+
+def _json_default(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def write_csv(path, frame):
+    with atomic_path(path) as tmp:
+        frame.to_csv(tmp, index=False)
+
+
+def particles_polydata(P):
+    """pyvista.PolyData of particles: points (N, 3), point data velocity, rho, p, tag, id."""
+    import pyvista as pv
+
+    dim, n = P.pos.shape
+    pts = np.zeros((n, 3))
+    pts[:, :dim] = P.pos.T
+    vel = np.zeros((n, 3))
+    vel[:, :dim] = P.vel.T
+    vel[P.tag != 0] = 0.0  # walls store ghost velocities internally; they do not move
+    poly = pv.PolyData(pts)
+    poly.point_data["velocity"] = vel
+    poly.point_data["rho"] = P.rho
+    poly.point_data["p"] = P.p
+    poly.point_data["tag"] = P.tag.astype(np.int32)
+    poly.point_data["id"] = P.ids
+    return poly
+
+
+def write_vtp(path, poly):
+    with atomic_path(path, ".vtp") as tmp:
+        poly.save(str(tmp), binary=True)
+
+
+def write_pvd(path, entries):
+    """ParaView collection: entries = [(time, relative file name), ...]."""
+    rows = "\n".join(f'    <DataSet timestep="{t:.9g}" part="0" file="{f}"/>' for t, f in entries)
+    write_text(path, '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'
+               f"  <Collection>\n{rows}\n  </Collection>\n</VTKFile>\n")
