@@ -1,0 +1,144 @@
+"""The report site from a synthetic results table: unstable runs, CLI errors, rebuilds, surfaces."""
+from __future__ import annotations
+
+import json
+import re
+import sys
+from html import escape as html_escape
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from reports import build as B
+from reports import figures as F
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the shared fixture module beside this file
+from test_report_data import (SENTINEL, SUPERSEDED_KEY, UNSTABLE_KEY, UNSTABLE_REASON, built_site,
+                              make_inputs)
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    return built_site(tmp_path_factory)
+
+
+def _pages(out: Path) -> dict[str, str]:
+    return {p.name: p.read_text(encoding="utf-8") for p in out.glob("*.html")}
+
+
+def _rows_with_key(html: str, key: str) -> list[str]:
+    return [m.group(0) for m in re.finditer(r"<tr[^>]*data-run-key=\"%s\"[^>]*>.*?</tr>" % re.escape(key), html, re.S)]
+
+
+def test_site_layout(site):
+    out = site["out"]
+    pages = _pages(out)
+    assert set(pages) == {"index.html", "dam_break_2d.html", "droplet_3d.html", "poiseuille_2d.html"}
+    for name, html in pages.items():
+        assert "<script" not in html.lower(), name          # no JS
+        assert "http://" not in html and "https://" not in html, name  # nothing external
+        assert "<style>" in html and 'rel="stylesheet"' not in html   # CSS inline
+        for src in re.findall(r'<img[^>]+src="([^"]+)"', html):
+            assert (out / src).is_file(), (name, src)
+    # autoescape on: the scene's "<under>" is text, not a tag
+    assert "&lt;under&gt;" in pages["dam_break_2d.html"]
+    # the Martin & Moyce reference files were found and drawn
+    manifest = json.loads((out / "figures.json").read_text())
+    assert "img/dam_break_2d/front.png" in manifest and "img/dam_break_2d/height.png" in manifest
+    assert "img/poiseuille_2d/profiles_sph.png" in manifest
+    # observed order printed: the fixture's errors halve when the resolution doubles
+    assert re.search(r'class="num order">1\.00<', pages["dam_break_2d.html"])
+    # surfaces rendered for the drop, a visible note for a case without any
+    assert len(re.findall(r'<figure class="surface">', pages["droplet_3d.html"])) == 3
+    assert "No free-surface meshes" in pages["poiseuille_2d.html"]
+    size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
+    assert size < 2_000_000, size
+
+
+def test_unstable_run_listed_but_never_a_result(site):
+    out, pages = site["out"], _pages(site["out"])
+    index, case = pages["index.html"], pages["dam_break_2d.html"]
+    # listed as unstable, with its reason, on the index and on its case page
+    for html in (index, case):
+        rows = _rows_with_key(html, UNSTABLE_KEY)
+        assert rows, "unstable run missing"
+        assert all('data-status="unstable"' in r for r in rows)
+        assert any(html_escape(UNSTABLE_REASON) in r for r in rows)
+    gate_rows = [r for r in _rows_with_key(index, UNSTABLE_KEY) if "gate-row" in r]
+    assert gate_rows and all('data-result="unstable"' in r for r in gate_rows)
+    assert all('<td class="num value">—</td>' in r for r in gate_rows)
+    # its metric values appear nowhere (formatted with 4 or more significant digits, or raw)
+    for name, html in pages.items():
+        for text in ("987.7", "987.65", "987.654", "9.877e+02"):
+            assert text not in html, (name, text)
+    # not in any figure (figures.json lists the runs each figure plots), nor its surface
+    manifest = json.loads((out / "figures.json").read_text())
+    for fig, info in manifest.items():
+        assert UNSTABLE_KEY not in info["run_keys"], fig
+    assert not any("dam_break_2d/surface" in k for k in manifest)
+    # the superseded row is in the runs table but not among the gates of latest runs
+    assert _rows_with_key(case, SUPERSEDED_KEY) and "(superseded)" in _rows_with_key(case, SUPERSEDED_KEY)[0]
+    assert not [r for r in _rows_with_key(index, SUPERSEDED_KEY) if "gate-row" in r]
+    # counts: fixture gates of the latest runs
+    df = site["df"]
+    assert (df["run_key"] == UNSTABLE_KEY).sum() == 1 and df.loc[df.run_key == UNSTABLE_KEY, "m_front_rms_shifted"].item() == SENTINEL
+
+
+def test_main_report_missing_table(tmp_path, capsys):
+    out = tmp_path / "site"
+    rc = B.main_report(["--table", str(tmp_path / "nope.parquet"), "--out", str(out)])
+    assert rc == 2
+    assert "not found" in capsys.readouterr().err
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_main_report_unreadable_table(tmp_path, capsys):
+    bad = tmp_path / "bad.parquet"
+    bad.write_bytes(b"not parquet")
+    out = tmp_path / "site"
+    assert B.main_report(["--table", str(bad), "--out", str(out)]) == 2
+    assert "unreadable" in capsys.readouterr().err
+    assert not out.exists()
+    pd.DataFrame({"case": ["x"]}).to_parquet(bad)
+    assert B.main_report(["--table", str(bad), "--out", str(out)]) == 2
+    assert "lacks required columns" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_rebuild_replaces_site_and_refuses_foreign_folder(tmp_path, capsys):
+    inputs = make_inputs(tmp_path / "in")
+    df = inputs["df"]
+    small = df[df.case == "poiseuille_2d"].copy()
+    table = tmp_path / "in" / "small.parquet"
+    small.to_parquet(table)
+    out = tmp_path / "site"
+    rr = str(inputs["runs_root"])
+    assert B.main_report(["--table", str(table), "--out", str(out), "--runs-root", rr]) == 0
+    assert re.search(r"report: .*index\.html \(\d+ files, [\d.]+ kB\)", capsys.readouterr().out)
+    (out / "stale.html").write_text("old")
+    assert B.main_report(["--table", str(table), "--out", str(out), "--runs-root", rr]) == 0
+    assert not (out / "stale.html").exists() and (out / "poiseuille_2d.html").is_file()
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "keep.txt").write_text("mine")
+    assert B.main_report(["--table", str(table), "--out", str(foreign), "--runs-root", rr]) == 2
+    assert (foreign / "keep.txt").read_text() == "mine"
+    # no temporary folders left behind
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_surface_render_error_is_shown(tmp_path):
+    inputs = make_inputs(tmp_path / "in")
+    df = inputs["df"]
+    one = df[(df.case == "poiseuille_2d") & (df.resolution == 20)].copy()
+    run_dir = inputs["runs_root"] / one.run_dir.item()
+    (run_dir / "surface").mkdir()
+    (run_dir / "surface" / "surface_0000.vtp").write_text("<VTKFile broken")
+    table = tmp_path / "one.parquet"
+    one.to_parquet(table)
+    index = B.build_report(table, tmp_path / "site", runs_root=inputs["runs_root"])
+    html = (index.parent / "poiseuille_2d.html").read_text()
+    assert 'class="error surface-error"' in html and "surface_0000.vtp" in html
+    errs = F.render_surfaces([run_dir / "surface" / "surface_0000.vtp"], [tmp_path / "x.png"], 2, ["t"])
+    assert errs[0] and not (tmp_path / "x.png").exists()
