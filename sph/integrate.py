@@ -4,6 +4,10 @@ verlet (Monaghan 1989, as in DualSPHysics), for the continuity equation:
     v^(n+1) = v^(n-1) + 2 dt a^n,  rho^(n+1) = rho^(n-1) + 2 dt D^n,  x^(n+1) = x^n + dt v^n + dt^2/2 a^n,
     and every 40th step an Euler step (v^n, rho^n in place of v^(n-1), rho^(n-1)) to keep the two
     interleaved leapfrog sequences together.
+symplectic (position Verlet, Leimkuhler 1996 as in DualSPHysics; 2 evaluations per step, 2nd order):
+    half step   rho' = rho^n + dt/2 D^n,  v' = v^n + dt/2 a^n,  x' = x^n + dt/2 v^n;  a', D' at (x', v', rho')
+    full step   v^(n+1) = v^n + dt a',  x^(n+1) = x^n + dt (v^n + v^(n+1))/2,
+                rho^(n+1) = rho^n (2 - eps)/(2 + eps),  eps = -dt D'/rho';  then a^(n+1), D^(n+1).
 kdk (kick-drift-kick, velocity Verlet), for summation density, where rho is a function of positions:
     v^(n+1/2) = v^n + dt/2 a^n,  x^(n+1) = x^n + dt v^(n+1/2),  a^(n+1) at x^(n+1),  v^(n+1) = v^(n+1/2) + dt/2 a^(n+1).
 Why not kdk with the continuity equation: rho and v then both take "kicks" from derivatives of the same
@@ -68,6 +72,48 @@ def verlet_update(pos, vel, vel_prev, rho, rho_prev, acc, drho, fl, dt, euler, l
         r = rho[i]
         rho[i] = (r if euler else rho_prev[i]) + (1.0 if euler else 2.0) * dt * drho[i]
         rho_prev[i] = r
+
+
+@njit(cache=True, parallel=True)
+def symplectic_half(pos, vel, vel_prev, rho, rho_prev, acc, drho, fl, dt, lo, length, periodic):
+    """Save the state at n in *_prev and move to the half step n + 1/2."""
+    dim, n = pos.shape
+    for i in prange(n):
+        if fl[i] == 0.0:
+            continue
+        for k in range(dim):
+            v = vel[k, i]
+            vel_prev[k, i] = v
+            vel[k, i] = v + 0.5 * dt * acc[k, i]
+            pos[k, i] = _wrap(pos[k, i] + 0.5 * dt * v, lo[k], length[k], periodic[k])
+        rho_prev[i] = rho[i]
+        rho[i] += 0.5 * dt * drho[i]
+
+
+@njit(cache=True, parallel=True)
+def symplectic_full(pos, vel, vel_prev, rho, rho_prev, acc, drho, fl, dt, lo, length, periodic):
+    dim, n = pos.shape
+    for i in prange(n):
+        if fl[i] == 0.0:
+            continue
+        for k in range(dim):
+            v0 = vel_prev[k, i]
+            v1 = v0 + dt * acc[k, i]
+            # x' = x^n + dt/2 v^n, so x^(n+1) = x' + dt/2 v^(n+1)
+            pos[k, i] = _wrap(pos[k, i] + 0.5 * dt * v1, lo[k], length[k], periodic[k])
+            vel[k, i] = v1
+        eps = -dt * drho[i] / rho[i]
+        rho[i] = rho_prev[i] * (2.0 - eps) / (2.0 + eps)
+
+
+@njit(inline="always", cache=True)
+def _wrap(x, lo, length, periodic):
+    if periodic:
+        if x < lo:
+            return x + length
+        if x >= lo + length:
+            return x - length
+    return x
 
 
 @njit(cache=True, parallel=True)
@@ -163,6 +209,8 @@ class Simulation:
         self.dt_limit = ""
         self.continuity = scene["physics"]["density"] == "continuity"
         self.has_st = scene["physics"]["surface_tension"] != "none"
+        self.has_shift = scene["physics"]["shifting"] != "none"
+        self.shift = np.zeros((self.dim, n))
         self.stats = None
         self.compile_time = 0.0
 
@@ -208,8 +256,8 @@ class Simulation:
             m.density_summation(P.pos, P.mass, P.fl, P.rho, *args)
         m.equation_of_state(P.rho, P.fl, P.p, prm)
         m.wall_extrapolation(P.pos, P.vel, P.rho, P.p, P.fl, *args)
-        if self.has_st:
-            m.colour_normals(P.pos, P.mass, P.rho, P.fl, *args, self.nhat, self.nmag)
+        if self.has_st or self.has_shift:
+            m.colour_normals(P.pos, P.mass, P.rho, P.fl, *args, self.nhat, self.nmag, self.shift)
         m.interactions(P.pos, P.vel, P.rho, P.p, P.mass, P.fl, self.nhat, self.nmag, *args,
                        self.acc, self.drho)
 
@@ -268,7 +316,18 @@ class Simulation:
             self.dt_limit = "output"
         self.dt = dt
         P = self.P
-        if self.scene["numerics"]["integrator"] == "kdk":
+        if self.has_shift:  # Sun et al. 2017: dr = C (|u|max dt/h) shift
+            c = self.scene["physics"]["shifting_coefficient"] * s["umax"] * dt / self.scene.h
+            drift(P.pos, self.shift, P.fl, c, self.lo, self.length, self.periodic)
+        integrator = self.scene["numerics"]["integrator"]
+        if integrator == "symplectic":
+            args = (P.pos, P.vel, self.vel_prev, P.rho, self.rho_prev)
+            symplectic_half(*args, self.acc, self.drho, P.fl, dt, self.lo, self.length, self.periodic)
+            self.evaluate()
+            symplectic_full(P.pos, P.vel, self.vel_prev, P.rho, self.rho_prev, self.acc, self.drho, P.fl,
+                            dt, self.lo, self.length, self.periodic)
+            self.evaluate()
+        elif integrator == "kdk":
             kick(P.vel, self.acc, P.rho, self.drho, P.fl, 0.5 * dt, False)
             drift(P.pos, P.vel, P.fl, dt, self.lo, self.length, self.periodic)
             self.evaluate()

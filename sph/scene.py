@@ -23,9 +23,10 @@ CHOICES = {
     ("physics", "viscosity"): ("none", "mueller_2003", "morris_1997"),
     ("physics", "surface_tension"): ("none", "csf_morris_2000", "colour_field_mueller_2003"),
     ("physics", "wall_bc"): ("adami_2012",),
+    ("physics", "shifting"): ("none", "sun_2017"),
     ("physics", "wall_slip"): ("no_slip", "free_slip"),
     ("numerics", "kernel"): ("wendland_c2", "cubic_spline", "quintic_spline", "mueller_2003"),
-    ("numerics", "integrator"): ("verlet", "kdk"),
+    ("numerics", "integrator"): ("verlet", "symplectic", "kdk"),
 }
 POSITIVE = {
     ("case", "length_scale"), ("fluid", "rho0"), ("physics", "c0"), ("physics", "gamma"),
@@ -36,12 +37,14 @@ POSITIVE = {
 }
 NON_NEGATIVE = {
     ("fluid", "nu"), ("fluid", "sigma"), ("physics", "delta"), ("physics", "artificial_viscosity"),
-    ("physics", "surface_threshold"), ("geometry", "wall_layers"), ("output", "interval"),
+    ("physics", "surface_threshold"), ("physics", "shifting_coefficient"),
+    ("physics", "shifting_surface_threshold"), ("geometry", "wall_layers"), ("output", "interval"),
     ("output", "checkpoint_every"), ("numerics", "threads"),
 }
 VECTOR_OR_NONE = {("physics", "gravity"), ("physics", "body_force")}
 FACES = ("x-", "x+", "y-", "y+", "z-", "z+")
-FLUID_KEYS = {"box": {"kind", "min", "max"}, "ellipse": {"kind", "center", "semi_axes"}}
+FLUID_KEYS = {"box": {"kind", "min", "max"}, "ellipse": {"kind", "center", "semi_axes", "packing"}}
+PACKINGS = ("lattice", "rings")
 
 
 class SceneError(ValueError):
@@ -261,7 +264,11 @@ def _check(data, defaults, file):
         extra = set(b) - FLUID_KEYS[kind]
         if extra:
             err("geometry", f"{key}.{sorted(extra)[0]}", f"unknown key for kind {kind!r}; expected {sorted(FLUID_KEYS[kind])}")
-        for k in FLUID_KEYS[kind] - {"kind"}:
+        if kind == "ellipse":
+            b.setdefault("packing", "lattice")
+            if b["packing"] not in PACKINGS:
+                err("geometry", f"{key}.packing", f"expected one of {list(PACKINGS)}, got {b['packing']!r}")
+        for k in FLUID_KEYS[kind] - {"kind", "packing"}:
             v = b.get(k)
             if v is None:
                 err("geometry", f"{key}.{k}", "missing")

@@ -19,7 +19,7 @@ from . import kernels
 
 TEMPLATE = Path(__file__).with_name("step_template.py")
 PARAMS = ["H", "h", "rho0", "c0", "gamma", "p_b", "nu", "alpha", "delta", "sigma", "threshold",
-          "gx", "gy", "gz", "fx", "fy", "fz", "Lx", "Ly", "Lz"]
+          "gx", "gy", "gz", "fx", "fy", "fz", "Lx", "Ly", "Lz", "dx", "shift", "shift_fs"]
 _loaded = {}
 
 
@@ -47,6 +47,7 @@ def config(scene):
         "BODY": ph["body_force"] != "none",
         "ST": {"none": 0, "csf_morris_2000": 1, "colour_field_mueller_2003": 2}[ph["surface_tension"]],
         "NO_SLIP": ph["wall_slip"] == "no_slip",
+        "SHIFT": ph["shifting"] != "none",
         "_kernels": (kw, kg, kl),
     }
 
@@ -112,5 +113,7 @@ def params(scene):
                 gamma=ph["gamma"] if ph["eos"] == "tait" else 1.0, p_b=ph["p_background"], nu=fl["nu"],
                 alpha=ph["artificial_viscosity"], delta=ph["delta"], sigma=fl["sigma"],
                 threshold=ph["surface_threshold"], gx=gv[0], gy=gv[1], gz=gv[2], fx=fv[0], fy=fv[1],
-                fz=fv[2], Lx=L[0], Ly=L[1], Lz=L[2])
+                fz=fv[2], Lx=L[0], Ly=L[1], Lz=L[2], dx=scene.dx, shift=ph["shifting_coefficient"],
+                shift_fs=ph["shifting_surface_threshold"])
     return np.array([vals[k] for k in PARAMS], dtype=np.float64)
+

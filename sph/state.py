@@ -81,6 +81,45 @@ def _inside_block(pts, block):
     return (((pts - c) / s) ** 2).sum(axis=0) <= 1.0
 
 
+def rings(center, semi_axes, dx):
+    """Concentric rings (2D) or Fibonacci shells (3D) of spacing dx filling an ellipse/ellipsoid.
+
+    A circle/sphere of radius R_e = (prod semi_axes)^(1/d) is packed shell by shell (a centre point, then
+    radii k dr with dr ~ dx, as many points as fit at spacing dx, each carrying its share of the shell's volume), then stretched
+    to the semi-axes, which keeps the volume. The surface is smooth, unlike a Cartesian lattice cut by
+    the ellipse, which matters for surface tension (curvature from a staircase is noise).
+    Returns (points (dim, n), volume per point (n,)).
+    """
+    dim = len(semi_axes)
+    s = np.asarray(semi_axes, dtype=float)
+    Re = float(np.prod(s)) ** (1.0 / dim)
+    K = max(int(round(Re / dx - 0.5)), 1)
+    dr = Re / (K + 0.5)
+    # a point at the centre owns the ball of radius dr/2; shell k (radius k dr) owns [(k - 1/2) dr, (k + 1/2) dr)
+    pts = [np.zeros((dim, 1))]
+    vol = [np.array([np.pi * (0.5 * dr) ** 2 if dim == 2 else 4 / 3 * np.pi * (0.5 * dr) ** 3])]
+    for k in range(1, K + 1):
+        r = k * dr
+        r0, r1 = (k - 0.5) * dr, (k + 0.5) * dr
+        if dim == 2:
+            n = max(int(round(2 * np.pi * r / dx)), 1)
+            th = 2 * np.pi * (np.arange(n) + 0.5 * (k % 2)) / n
+            p = r * np.stack([np.cos(th), np.sin(th)])
+            shell = np.pi * (r1**2 - r0**2)
+        else:
+            n = max(int(round(4 * np.pi * r * r / dx**2)), 1)
+            i = np.arange(n) + 0.5
+            z = 1 - 2 * i / n
+            phi = np.pi * (1 + 5**0.5) * i + k
+            rxy = np.sqrt(1 - z * z)
+            p = r * np.stack([rxy * np.cos(phi), rxy * np.sin(phi), z])
+            shell = 4 / 3 * np.pi * (r1**3 - r0**3)
+        pts.append(p)
+        vol.append(np.full(n, shell / n))
+    p = np.concatenate(pts, axis=1) * (s / Re)[:, None] + np.asarray(center, dtype=float)[:, None]
+    return p, np.concatenate(vol) * (np.prod(s) / Re**dim)
+
+
 def build_particles(scene):
     """Fluid and wall particles of a scene on one lattice of spacing dx, walls outside the domain.
 
@@ -100,7 +139,13 @@ def build_particles(scene):
     depth_top = np.full(pts.shape[1], np.nan)
     gvec = np.array(scene.vector("physics", "gravity"))
     gnorm = np.linalg.norm(gvec)
+    ring_pts, ring_vol = [], []
     for b in g["fluid"]:
+        if b.get("packing") == "rings":
+            p, v = rings(b["center"], b["semi_axes"], dx)
+            ring_pts.append(p)
+            ring_vol.append(v)
+            continue
         inside = _inside_block(pts, b) & inner & ~is_fluid
         is_fluid |= inside
         if gnorm > 0:
@@ -109,11 +154,21 @@ def build_particles(scene):
             up = -gvec / gnorm
             top = max(float(up @ corners[0]), float(up @ corners[1]))
             depth_top[inside] = top - up @ pts[:, inside]
+    vol = np.full(pts.shape[1], dx**dim)
+    if ring_pts:
+        if gnorm > 0:
+            raise ValueError("packing = \"rings\" is for drops without gravity")
+        rp = np.concatenate(ring_pts, axis=1)
+        pts = np.concatenate([pts, rp], axis=1)
+        vol = np.concatenate([vol, np.concatenate(ring_vol)])
+        is_fluid = np.concatenate([is_fluid, np.ones(rp.shape[1], dtype=bool)])
+        depth_top = np.concatenate([depth_top, np.full(rp.shape[1], np.nan)])
+        inner = np.concatenate([inner, np.ones(rp.shape[1], dtype=bool)])
     if not is_fluid.any():
         raise ValueError(f"scene {scene.name}: the fluid blocks hold no particle at dx = {dx:g} m")
     is_wall = ~inner
     keep = is_fluid | is_wall
-    pts, is_fluid, depth_top = pts[:, keep], is_fluid[keep], depth_top[keep]
+    pts, is_fluid, depth_top, vol = pts[:, keep], is_fluid[keep], depth_top[keep], vol[keep]
     n = pts.shape[1]
     ph = scene["physics"]
     rho0 = scene["fluid"]["rho0"]
@@ -131,7 +186,7 @@ def build_particles(scene):
         vel=np.zeros((dim, n)),
         rho=rho,
         p=np.zeros(n),
-        mass=np.full(n, rho0 * dx**dim),
+        mass=rho0 * vol,
         tag=tag,
         fl=(tag == FLUID).astype(np.float64),
         ids=np.arange(n, dtype=np.int64),

@@ -15,9 +15,11 @@ Equations (r_ij = r_i - r_j, grad W_ij = F_ij r_ij with F_ij = W'(r)/r, V_j = m_
               Morris et al. 1997:  a_i = nu sum_j m_j (rho_i + rho_j)/(rho_i rho_j) r_ij.grad W_ij/(r^2 + 0.01 h^2) v_ij
 - artificial  Monaghan 1992: Pi_ij = -alpha c0 mu_ij / rho_ij, mu_ij = h v_ij.r_ij/(r^2 + 0.01 h^2) if v_ij.r_ij < 0
 - surface     n_i = sum_j V_j grad W_ij (colour gradient, c = 1 in the fluid);
-  tension     CSF (Morris 2000): kappa_i = -sum_j V_j (nhat_j - nhat_i).grad W_ij / sum_j V_j W_ij over
-              particles with |n| h > threshold; a_i = sigma kappa_i n_i / rho_i.
+  tension     CSF (Morris 2000): kappa_i = -sum_j w_j V_j (nhat_j - nhat_i).grad W_ij / sum_j w_j V_j W_ij,
+              a_i = w_i sigma kappa_i n_i / rho_i, with w a ramp from 0 at |n| h = threshold to 1 at twice it
+              (Morris uses a step; see _surface_weight).
               Mueller et al. 2003: a_i = -sigma lap(c)_i n_i/|n_i| / rho_i, lap(c)_i = sum_j V_j lap W_ij.
+- shifting    Sun et al. 2017 (see colour_normals), applied to positions after each step.
 - walls       Adami, Hu & Adams 2012: p_w = (sum_f p_f W_wf + g.sum_f rho_f r_wf W_wf)/sum_f W_wf,
               clipped below at p_b, rho_w from the inverse EOS, ghost velocity 2 v_w - vtilde (no slip) or vtilde (free slip).
 """
@@ -40,6 +42,7 @@ GRAVITY = True
 BODY = False
 ST = 0                    # 0 none, 1 csf_morris_2000, 2 colour_field_mueller_2003
 NO_SLIP = True
+SHIFT = False
 from sph.kernels import wendland_c2_f as W_F, wendland_c2_df as W_DF, wendland_c2_d2f as W_D2F
 from sph.kernels import wendland_c2_df as G_DF
 from sph.kernels import wendland_c2_df as L_DF, wendland_c2_d2f as L_D2F
@@ -52,6 +55,7 @@ NB = 27 if DIM == 3 else 9
 # indices into the parameter vector `prm` (see sph.scheme.PARAMS)
 I_H, I_h, I_RHO0, I_C0, I_GAMMA, I_PB, I_NU, I_ALPHA, I_DELTA, I_SIGMA, I_THR = range(11)
 I_G, I_F, I_L = 11, 14, 17
+I_DX, I_SHIFT, I_SHIFT_FS = 20, 21, 22
 
 
 @njit(inline="always")
@@ -73,6 +77,14 @@ def _density(p, prm):
             x = 1e-6
         return rho0 * x ** (1.0 / gamma)
     return rho0 + (p - pb) / (c0 * c0)
+
+
+@njit(inline="always")
+def _surface_weight(nmag, thr):
+    """0 below |n| = thr, 1 above 2 thr, linear between: surface terms switch on smoothly, so a particle
+    whose neighbourhood opens does not get a sudden force (a threshold step pumps energy into the drop)."""
+    x = nmag / thr - 1.0
+    return 0.0 if x <= 0.0 else (1.0 if x >= 1.0 else x)
 
 
 @njit(inline="always")
@@ -187,29 +199,49 @@ def wall_extrapolation(pos, vel, rho, p, fl, start, lo, cell, ncell, prm):
 
 
 @njit(cache=True, parallel=True)
-def colour_normals(pos, mass, rho, fl, start, lo, cell, ncell, prm, nhat, nmag):
-    """n_i = sum_j V_j grad W_ij over fluid j: unit normal nhat (pointing into the fluid) and |n|."""
+def colour_normals(pos, mass, rho, fl, start, lo, cell, ncell, prm, nhat, nmag, shift):
+    """Colour gradient n_i = sum_j V_j grad W_ij over fluid j: unit normal nhat (into the fluid), |n|.
+
+    With SHIFT, also the direction of the particle shift of Sun et al. 2017 (delta+-SPH), over fluid and
+    wall j: shift_i = -(2h)^2 sum_j (1 + R (W_ij/W(dx))^4) V_j grad W_ij, R = 0.2, with its normal
+    component removed where |n| h > the free-surface threshold (the surface may not be shifted across
+    itself). The step applies dr_i = C (|u|max dt / h) shift_i, i.e. Sun's CFL Ma (2h)^2 for C = 1.
+    """
     H = prm[I_H]
+    h = prm[I_h]
     cg = SG / H ** (DIM + 1)
+    w_dx = W_F(prm[I_DX] / H)
     n = rho.shape[0]
     for i in prange(n):
         nx = 0.0
         ny = 0.0
         nz = 0.0
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
         if fl[i] > 0.0:
             for c in range(NB):
                 a, b = _cell_range(pos, i, c, start, lo, cell, ncell)
                 for j in range(a, b):
-                    if j == i or fl[j] == 0.0:
+                    if j == i:
                         continue
                     dx, dy, dz, r2 = _sep(pos, i, j, prm)
                     if r2 >= H * H:
                         continue
                     r = math.sqrt(r2)
-                    F = cg * G_DF(r / H) / r * mass[j] / rho[j]
-                    nx += F * dx
-                    ny += F * dy
-                    nz += F * dz
+                    q = r / H
+                    F = cg * G_DF(q) / r * mass[j] / rho[j]
+                    if fl[j] > 0.0:
+                        nx += F * dx
+                        ny += F * dy
+                        nz += F * dz
+                    if SHIFT:
+                        wr = W_F(q) / w_dx
+                        wr *= wr
+                        fs = F * (1.0 + 0.2 * wr * wr)
+                        sx += fs * dx
+                        sy += fs * dy
+                        sz += fs * dz
         m = math.sqrt(nx * nx + ny * ny + nz * nz)
         nmag[i] = m
         inv = 1.0 / m if m > 0.0 else 0.0
@@ -217,6 +249,23 @@ def colour_normals(pos, mass, rho, fl, start, lo, cell, ncell, prm, nhat, nmag):
         nhat[1, i] = ny * inv
         if DIM == 3:
             nhat[2, i] = nz * inv
+        if SHIFT:
+            c = -4.0 * h * h
+            sx *= c
+            sy *= c
+            sz *= c
+            if m * h > prm[I_SHIFT_FS]:
+                d = sx * nhat[0, i] + sy * nhat[1, i]
+                if DIM == 3:
+                    d += sz * nhat[2, i]
+                sx -= d * nhat[0, i]
+                sy -= d * nhat[1, i]
+                if DIM == 3:
+                    sz -= d * nhat[2, i]
+            shift[0, i] = sx
+            shift[1, i] = sy
+            if DIM == 3:
+                shift[2, i] = sz
 
 
 @njit(cache=True, parallel=True)
@@ -257,8 +306,10 @@ def interactions(pos, vel, rho, p, mass, fl, nhat, nmag, start, lo, cell, ncell,
         nxi = 0.0
         nyi = 0.0
         nzi = 0.0
+        w_i = 0.0
         if ST != 0:
-            good_i = nmag[i] > thr
+            w_i = _surface_weight(nmag[i], thr)
+            good_i = w_i > 0.0
             nxi = nhat[0, i]
             nyi = nhat[1, i]
             if DIM == 3:
@@ -320,8 +371,9 @@ def interactions(pos, vel, rho, p, mass, fl, nhat, nmag, start, lo, cell, ncell,
                     ay += fv * (vj - vi)
                     az += fv * (wj - wi)
                 if ST == CSF:
-                    if good_i and fj > 0.0 and nmag[j] > thr:
-                        Vj = mj / rhoj
+                    w_j = _surface_weight(nmag[j], thr) * fj
+                    if good_i and w_j > 0.0:
+                        Vj = w_j * mj / rhoj
                         dnx = nhat[0, j] - nxi
                         dny = nhat[1, j] - nyi
                         dnz = nhat[2, j] - nzi if DIM == 3 else 0.0
@@ -330,6 +382,7 @@ def interactions(pos, vel, rho, p, mass, fl, nhat, nmag, start, lo, cell, ncell,
                 elif ST == CMUELLER:
                     if fj > 0.0:
                         lapc += mj / rhoj * clw * (W_D2F(q) + (DIM - 1) * W_DF(q) / q)
+
         if GRAVITY:
             ax += gx
             ay += gy
@@ -341,13 +394,13 @@ def interactions(pos, vel, rho, p, mass, fl, nhat, nmag, start, lo, cell, ncell,
         if ST == CSF:
             if good_i and shep > 0.0:
                 kappa = -div / shep
-                s = sigma * kappa * nmag[i] / rhoi
+                s = w_i * sigma * kappa * nmag[i] / rhoi
                 ax += s * nxi
                 ay += s * nyi
                 az += s * nzi
         elif ST == CMUELLER:
             if good_i:
-                s = -sigma * lapc / rhoi
+                s = -w_i * sigma * lapc / rhoi
                 ax += s * nxi
                 ay += s * nyi
                 az += s * nzi

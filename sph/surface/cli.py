@@ -1,0 +1,134 @@
+"""``sph surface PARTICLES --out SURFACE.vtp``: free-surface mesh of a particle file.
+
+Reads any VTK file pyvista can read (.vtp/.vtu/.vtk, also from other SPH codes) and uses its
+points as particle positions; writes a .vtp of triangles (3D) or lines (2D, constant z) made by
+marching cubes/squares over HistoPyramids (Dyken et al. 2008; Lorensen & Cline 1987), hand-written
+rather than VTK because the HistoPyramid is the point of the package.  Bad input prints one
+message to stderr and returns 2 without writing; the output is written to a temporary file in the
+target directory and moved into place with os.replace (atomic).
+"""
+import argparse
+import os
+import sys
+import tempfile
+
+import numpy as np
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise _BadInput(message)
+
+
+class _BadInput(Exception):
+    pass
+
+
+def _parser():
+    p = _Parser(prog="sph surface", description="Free-surface mesh (.vtp) from a particle VTK file.")
+    p.add_argument("particles", help="particle file (.vtp, .vtu, .vtk) whose points are the positions")
+    p.add_argument("--out", required=True, help="output surface file (.vtp)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--dx", type=float, help="particle spacing (default: median nearest-neighbour distance)")
+    g.add_argument("--radius", type=float, help="particle radius (dx = 2 radius)")
+    p.add_argument("--spacing", type=float, help="grid spacing (default 0.5 dx colour, 2 dx count)")
+    p.add_argument("--iso", type=float, help="iso level (default 0.5)")
+    p.add_argument("--method", choices=("colour", "color", "count"), default="colour")
+    p.add_argument("--no-weld", action="store_true", help="write a triangle soup")
+    return p
+
+
+def _check(a):
+    if not os.path.isfile(a.particles):
+        raise _BadInput("particle file not found: %s" % a.particles)
+    for name in ("dx", "radius", "spacing"):
+        v = getattr(a, name)
+        if v is not None and not (np.isfinite(v) and v > 0):
+            raise _BadInput("--%s must be a positive number, got %r" % (name, v))
+    if a.iso is not None and not np.isfinite(a.iso):
+        raise _BadInput("--iso must be finite, got %r" % a.iso)
+    out_dir = os.path.dirname(os.path.abspath(a.out))
+    if not os.path.isdir(out_dir):
+        raise _BadInput("output directory does not exist: %s" % out_dir)
+    if not a.out.lower().endswith(".vtp"):
+        raise _BadInput("output must be a .vtp file, got %s" % a.out)
+
+
+def _read_points(path):
+    import warnings
+
+    import pyvista as pv
+    import vtk
+    sink = vtk.vtkStringOutputWindow()       # collect VTK's reader errors instead of printing them
+    previous = vtk.vtkOutputWindow.GetInstance()
+    vtk.vtkOutputWindow.SetInstance(sink)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            data = pv.read(path)
+    except Exception as exc:  # pyvista/VTK raise many kinds
+        raise _BadInput("cannot read particle file %s: %s" % (path, exc)) from None
+    finally:
+        vtk.vtkOutputWindow.SetInstance(previous)
+    if "error" in sink.GetOutput().lower() or any("error" in str(w.message).lower() for w in caught):
+        raise _BadInput("cannot read particle file %s (not a valid VTK file)" % path)
+    if isinstance(data, pv.MultiBlock):
+        blocks = [b for b in data.recursive_iterator() if b is not None and b.n_points] \
+            if hasattr(data, "recursive_iterator") else [b for b in data if b is not None and b.n_points]
+        pts = np.vstack([np.asarray(b.points) for b in blocks]) if blocks else np.zeros((0, 3))
+    else:
+        pts = np.asarray(getattr(data, "points", np.zeros((0, 3))))
+    if pts is None or len(pts) == 0:
+        raise _BadInput("particle file has no points: %s" % path)
+    if not np.all(np.isfinite(pts)):
+        raise _BadInput("particle file has NaN/infinite coordinates: %s" % path)
+    return pts
+
+
+def main_surface(argv=None) -> int:
+    """Entry point of ``sph surface``; returns the exit code (0 ok, 2 bad input)."""
+    from .api import estimate_dx, surface_from_particles
+    from .grid import GridTooLargeError
+
+    try:
+        a = _parser().parse_args(argv)
+        _check(a)
+        pts = _read_points(a.particles)
+        if a.radius is not None:
+            dx = 2.0 * a.radius
+        elif a.dx is not None:
+            dx = a.dx
+        else:
+            try:
+                dx = estimate_dx(pts)
+            except ValueError as exc:
+                raise _BadInput(str(exc)) from None
+        try:
+            mesh = surface_from_particles(pts, dx, spacing=a.spacing, iso=a.iso,
+                                          method="colour" if a.method == "color" else a.method,
+                                          weld=not a.no_weld)
+        except GridTooLargeError as exc:
+            raise _BadInput(str(exc)) from None
+    except _BadInput as exc:
+        print("sph surface: error: %s" % exc, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    out_dir = os.path.dirname(os.path.abspath(a.out))
+    fd, tmp = tempfile.mkstemp(suffix=".vtp", prefix=".surface-", dir=out_dir)
+    os.close(fd)
+    try:
+        mesh.save(tmp)
+        os.replace(tmp, a.out)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    kind = "lines" if mesh.n_lines else "triangles"
+    print("sph surface: %d particles, dx=%.4g -> %d %s, %d points: %s"
+          % (len(pts), dx, mesh.n_cells, kind, mesh.n_points, a.out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main_surface())

@@ -1,0 +1,49 @@
+"""Analytic references, written once and imported by tests, the validation runner and the report.
+
+- Poiseuille start-up between plates (Morris, Fox & Zhu 1997, J. Comput. Phys. 136:214):
+  u(y,t) = F/(2 nu) y (L - y) - sum_n 4 F L^2 / (nu pi^3 (2n+1)^3) sin((2n+1) pi y/L) exp(-(2n+1)^2 pi^2 nu t/L^2)
+- Drop oscillation, inviscid frequency (Rayleigh 1879; Lamb 1932 sec. 275), mode n/l = 2 in vacuum:
+  2D column omega^2 = n (n^2 - 1) sigma/(rho R^3); 3D drop omega^2 = l (l - 1)(l + 2) sigma/(rho R^3).
+  Weak-viscosity amplitude decay exp(-beta t) (Lamb 1932 sec. 355): 2D beta = 2 n (n - 1) nu/R^2,
+  3D beta = (l - 1)(2 l + 1) nu/R^2.
+- Ritter (1892) dry-bed dam break front speed 2 sqrt(g h0), i.e. dZ/dT = 2 in Martin & Moyce units
+  (an asymptotic upper bound for the measured front, REFERENCES.md 1.6).
+"""
+import numpy as np
+
+
+def poiseuille_u(y, t, F, nu, L, n_terms=200):
+    """Transient body-force Poiseuille velocity u(y, t), m/s; t = inf gives the steady parabola."""
+    y = np.asarray(y, dtype=float)
+    u = F / (2.0 * nu) * y * (L - y)
+    if np.isinf(t):
+        return u
+    n = np.arange(n_terms)[:, None]
+    k = 2 * n + 1
+    series = 4.0 * F * L**2 / (nu * np.pi**3 * k**3) * np.sin(k * np.pi * y[None, :] / L) \
+        * np.exp(-(k**2) * np.pi**2 * nu * t / L**2)
+    return u - series.sum(axis=0)
+
+
+def poiseuille_umax(F, nu, L):
+    """Steady centre-line velocity F L^2/(8 nu)."""
+    return F * L**2 / (8.0 * nu)
+
+
+def drop_omega(dim, sigma, rho, R, mode=2):
+    """Inviscid angular frequency of mode `mode` of a drop in vacuum, rad/s."""
+    n = mode
+    c = n * (n * n - 1) if dim == 2 else n * (n - 1) * (n + 2)
+    return np.sqrt(c * sigma / (rho * R**3))
+
+
+def drop_damping(dim, nu, R, mode=2):
+    """Lamb's weak-viscosity amplitude decay rate beta, 1/s."""
+    n = mode
+    c = 2 * n * (n - 1) if dim == 2 else (n - 1) * (2 * n + 1)
+    return c * nu / R**2
+
+
+def ritter_front_speed(g, h0):
+    """Front speed of the dry-bed Ritter solution, m/s."""
+    return 2.0 * np.sqrt(g * h0)

@@ -1,0 +1,23 @@
+"""OpenFOAM interFoam reference runs generated from the scene files.
+
+    from validation.openfoam import available, run_interfoam
+    ok, reason = available()
+    row = run_interfoam("cases/dam_break_2d.toml", resolution=20)   # cells per case.length_scale
+
+Modules: `env` (detection, version), `grid` (mesh lines, initial alpha), `case` (foamlib case writer),
+`runner` (blockMesh / decomposePar / interFoam / reconstructPar with progress and failure detection),
+`extract` (pyvista reader, series and metrics), `analytic` (Poiseuille series, Lamb, Martin & Moyce),
+`api` (cache, `run_interfoam`, the `sph foam` CLI `main_foam`).
+
+The results row: run_key, case, solver ("interfoam"), settings ("{}"), resolution, n (cells), steps,
+wall_time_s (interFoam alone), compile_time_s (0.0), status ("ok" | "failed"), status_reason, m_<metric>
+columns, gates_json ("[]"), run_dir, versions (JSON), git_commit, machine, timestamp.
+"""
+from .api import cache_key, foam_relevant, main_foam, run_interfoam, runs_root
+from .case import CaseError, case_kind, plan_case, write_case
+from .env import available, openfoam_version
+from .grid import alpha_field, build_grid, fluid_volume
+
+__all__ = ["available", "openfoam_version", "run_interfoam", "main_foam", "cache_key", "foam_relevant", "runs_root",
+           "write_case", "plan_case", "case_kind", "CaseError", "alpha_field", "build_grid",
+           "fluid_volume"]
