@@ -1,71 +1,126 @@
-"""Error metrics: normalised L2/Linf, front RMS with a fitted time shift, damped-cosine fit, observed order.
+"""Error metrics shared by every solver (SPH and interFoam): each takes a time series or profile table
+and returns named numbers `m_<name>` with a stated normalisation; gates compare them with thresholds.
 
-Each function states its normalisation; gates (cases/*.gates.toml) compare these numbers with thresholds.
+- Dam break (Martin & Moyce units): front RMS of Z over T <= 3, unshifted and after the one time shift
+  |dT| <= 0.3 that minimises it (the experiment's gate-release delay); height RMS of H over the same
+  window (tau <= 3/sqrt(2)).
+- Drop: damped-cosine fit a_x(t) = m + A exp(-beta t) cos(omega t + phi) (scipy curve_fit), period and
+  damping relative to Rayleigh/Lamb.
+- Poiseuille: L2 = sqrt(mean((u - u_ref)^2))/u_max and Linf = max|u - u_ref|/u_max at each probe time
+  and at the last time (steady state).
+- Convergence: observed order = least-squares slope of log(error) against log(resolution).
 """
+import math
+
 import numpy as np
-from scipy.optimize import curve_fit, minimize_scalar
+
+from . import analytic
+from .references import martin_moyce_front, martin_moyce_height
+
+PROBE_TIMES = (0.0225, 0.045, 0.1125, 0.225)  # s, Morris et al. 1997's profile times
+FRONT_T_MAX = 3.0
+SHIFT_MAX = 0.3
+
+
+def rms(x):
+    x = np.asarray(x, float)
+    return float(np.sqrt(np.mean(x**2))) if x.size else float("nan")
 
 
 def l2_linf(u, u_ref, scale):
-    """(L2, Linf) of u - u_ref divided by `scale` (e.g. u_max): L2 = sqrt(mean((u - u_ref)^2))/scale."""
-    e = (np.asarray(u) - np.asarray(u_ref)) / scale
-    return float(np.sqrt(np.mean(e**2))), float(np.max(np.abs(e)))
-
-
-def rms_against(t, x, t_ref, x_ref, t_max=None, shift=0.0):
-    """RMS of x(t + shift) - x_ref(t_ref) over reference points with t_ref <= t_max (x linearly interpolated)."""
-    t_ref, x_ref = np.asarray(t_ref), np.asarray(x_ref)
-    m = np.ones_like(t_ref, dtype=bool) if t_max is None else t_ref <= t_max
-    xi = np.interp(t_ref[m] - shift, t, x)
-    return float(np.sqrt(np.mean((xi - x_ref[m]) ** 2)))
-
-
-def rms_with_shift(t, x, t_ref, x_ref, t_max=None, max_shift=0.3):
-    """(rms, shift): the time shift |shift| <= max_shift that minimises rms_against, and that rms.
-
-    A positive shift means the simulation runs ahead: x_sim(T + shift) is compared with x_ref(T)
-    ... i.e. the experiment started `shift` later (Martin & Moyce's gate-release delay)."""
-    res = minimize_scalar(lambda s: rms_against(t, x, t_ref, x_ref, t_max, -s), bounds=(-max_shift, max_shift),
-                          method="bounded", options={"xatol": 1e-4})
-    return float(res.fun), float(-res.x)
-
-
-def damped_cosine(t, mean, amplitude, beta, omega, phase):
-    return mean + amplitude * np.exp(-beta * t) * np.cos(omega * t + phase)
-
-
-def fit_damped_cosine(t, x, omega_guess):
-    """Least-squares fit of x(t) = mean + A exp(-beta t) cos(omega t + phase) (scipy curve_fit).
-
-    Returns dict(mean, amplitude, beta, omega, phase, period, residual_rms)."""
-    t, x = np.asarray(t, float), np.asarray(x, float)
-    mean0 = float(np.mean(x))
-    A0 = float(x[0] - mean0)
-    best = None
-    for w0 in (omega_guess, 0.9 * omega_guess, 1.1 * omega_guess):
-        try:
-            p, _ = curve_fit(damped_cosine, t, x, p0=[mean0, A0, 0.1 * w0 / (2 * np.pi), w0, 0.0], maxfev=20000)
-        except RuntimeError:
-            continue
-        r = float(np.sqrt(np.mean((damped_cosine(t, *p) - x) ** 2)))
-        if best is None or r < best[1]:
-            best = (p, r)
-    if best is None:
-        raise RuntimeError("damped-cosine fit did not converge")
-    p, r = best
-    mean, A, beta, omega, phase = (float(v) for v in p)
-    if A < 0:
-        A, phase = -A, phase + np.pi
-    omega = abs(omega)
-    return dict(mean=mean, amplitude=A, beta=beta, omega=omega, phase=float(phase),
-                period=2 * np.pi / omega, residual_rms=r)
+    """(L2, Linf) of (u - u_ref)/scale."""
+    e = (np.asarray(u, float) - np.asarray(u_ref, float)) / scale
+    return rms(e), float(np.max(np.abs(e)))
 
 
 def observed_order(resolutions, errors):
-    """Least-squares slope p of log(error) = c - p log(resolution): the observed convergence order."""
+    """Least-squares slope p of log(error) = c - p log(resolution)."""
     r, e = np.asarray(resolutions, float), np.asarray(errors, float)
-    ok = (e > 0) & np.isfinite(e)
+    ok = (e > 0) & np.isfinite(e) & (r > 0)
     if ok.sum() < 2:
         return float("nan")
-    p = np.polyfit(np.log(r[ok]), np.log(e[ok]), 1)
-    return float(-p[0])
+    return float(-np.polyfit(np.log(r[ok]), np.log(e[ok]), 1)[0])
+
+
+# ---- dam break ---------------------------------------------------------------------------------------
+def dam_break_metrics(series):
+    """Front and height errors of a series with columns T, Z, tau, H against Martin & Moyce."""
+    from scipy.optimize import minimize_scalar
+
+    T, Z = series["T"].to_numpy(float), series["Z"].to_numpy(float)
+    Te, Ze = martin_moyce_front()
+    sel = Te <= FRONT_T_MAX
+    Te, Ze = Te[sel], Ze[sel]
+
+    def err(dT):
+        return rms(np.interp(Te + dT, T, Z) - Ze)
+
+    res = minimize_scalar(err, bounds=(-SHIFT_MAX, SHIFT_MAX), method="bounded", options={"xatol": 1e-4})
+    tau_e, He = martin_moyce_height()
+    sel = tau_e <= FRONT_T_MAX / math.sqrt(2)
+    h_err = np.interp(tau_e[sel], series["tau"].to_numpy(float), series["H"].to_numpy(float)) - He[sel]
+    return {"m_front_rms": err(0.0), "m_front_rms_shifted": float(res.fun),
+            "m_front_shift": float(res.x), "m_height_rms": rms(h_err)}
+
+
+# ---- drop ------------------------------------------------------------------------------------------
+def damped_cosine(t, m, A, beta, omega, phi):
+    return m + A * np.exp(-beta * t) * np.cos(omega * t + phi)
+
+
+def fit_damped_cosine(t, y, omega_guess, beta_guess=0.0):
+    """curve_fit of y = m + A exp(-beta t) cos(omega t + phi); omega started from zero crossings."""
+    from scipy.optimize import curve_fit
+
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    m0 = float(np.mean(y[len(y) // 2:])) if len(y) > 4 else float(np.mean(y))
+    s = np.sign(y - m0)
+    zc = np.nonzero(s[:-1] * s[1:] < 0)[0]
+    w0 = omega_guess
+    if len(zc) >= 3:
+        w0 = math.pi / float(np.mean(np.diff(t[zc])))
+    p0 = [m0, float(y[0] - m0), max(beta_guess, 1e-6), w0, 0.0]
+    popt, _ = curve_fit(damped_cosine, t, y, p0=p0, maxfev=20000)
+    m, A, beta, omega, phi = (float(v) for v in popt)
+    if A < 0:
+        A, phi = -A, phi + math.pi
+    omega = abs(omega)
+    phi = (phi + math.pi) % (2 * math.pi) - math.pi
+    resid = y - damped_cosine(t, *popt)
+    return {"omega": omega, "beta": beta, "period": 2 * math.pi / omega, "mean": m,
+            "amplitude": A, "phase": phi, "rms_residual": float(np.sqrt(np.mean(resid**2)))}
+
+
+def droplet_metrics(series, sigma, rho, nu, R, dim):
+    """(metrics, fit) of the semi-axis a_x(t) against Rayleigh/Lamb mode 2 in vacuum."""
+    w_ref = analytic.drop_omega(dim, sigma, rho, R)
+    b_ref = analytic.drop_damping(dim, nu, R)
+    fit = fit_damped_cosine(series["t"], series["a_x"], w_ref, b_ref)
+    p_ref = 2 * math.pi / w_ref
+    metrics = {"m_period": fit["period"], "m_period_rel_err": (fit["period"] - p_ref) / p_ref,
+               "m_damping": fit["beta"], "m_damping_rel_err": (fit["beta"] - b_ref) / b_ref}
+    fit.update({"omega_ref": float(w_ref), "period_ref": float(p_ref), "beta_ref": float(b_ref)})
+    return metrics, fit
+
+
+# ---- Poiseuille ------------------------------------------------------------------------------------
+def probe_key(t):
+    return "t" + f"{t:g}".replace(".", "_")
+
+
+def poiseuille_metrics(profiles, F, nu, L, probe_times=PROBE_TIMES):
+    """L2/Linf relative to u_max at the probe times and at the last time of a (t, y, u, u_ref) table."""
+    umax = analytic.poiseuille_umax(F, nu, L)
+    times = np.unique(profiles["t"].to_numpy())
+
+    def errs(t):
+        p = profiles[profiles["t"] == t]
+        return l2_linf(p["u"], p["u_ref"], umax)
+
+    out = {}
+    out["m_l2_steady"], out["m_linf_steady"] = errs(times[-1])
+    for tp in probe_times:
+        j = np.nonzero(np.abs(times - tp) <= 1e-9 + 1e-6 * tp)[0]
+        l2, linf = errs(times[j[0]]) if len(j) else (float("nan"), float("nan"))
+        out["m_l2_" + probe_key(tp)], out["m_linf_" + probe_key(tp)] = l2, linf
+    return out

@@ -18,11 +18,9 @@ import math
 import numpy as np
 import pandas as pd
 
-from . import analytic
+from ..analytic import poiseuille_u
+from ..metrics import dam_break_metrics, droplet_metrics, poiseuille_metrics, probe_key  # noqa: F401
 
-PROBE_TIMES = (0.0225, 0.045, 0.1125, 0.225)
-FRONT_T_MAX = 3.0
-SHIFT_MAX = 0.3
 
 
 def read_fields(case_dir, fields, grid=None):
@@ -85,31 +83,6 @@ def dam_break_series(case_dir, plan, a):
     return pd.DataFrame(rows)
 
 
-def _rms(x):
-    x = np.asarray(x, float)
-    return float(np.sqrt(np.mean(x ** 2))) if x.size else float("nan")
-
-
-def dam_break_metrics(series):
-    from scipy.optimize import minimize_scalar
-
-    T, Z = series["T"].to_numpy(), series["Z"].to_numpy()
-    Te, Ze = analytic.martin_moyce_front()
-    sel = Te <= FRONT_T_MAX
-    Te, Ze = Te[sel], Ze[sel]
-
-    def err(dT):
-        return _rms(np.interp(Te + dT, T, Z) - Ze)
-
-    res = minimize_scalar(err, bounds=(-SHIFT_MAX, SHIFT_MAX), method="bounded",
-                          options={"xatol": 1e-4})
-    tau_e, He = analytic.martin_moyce_height()
-    sel = tau_e <= FRONT_T_MAX / math.sqrt(2)
-    h_err = np.interp(tau_e[sel], series["tau"].to_numpy(), series["H"].to_numpy()) - He[sel]
-    return {"m_front_rms": err(0.0), "m_front_rms_shifted": float(res.fun),
-            "m_front_shift": float(res.x), "m_height_rms": _rms(h_err)}
-
-
 # ----------------------------------------------------------------------------------------- droplet
 def droplet_series(case_dir, plan):
     grid, dim = plan["grid"], plan["dim"]
@@ -129,49 +102,7 @@ def droplet_series(case_dir, plan):
     return pd.DataFrame(rows)
 
 
-def damped_cosine(t, m, A, beta, omega, phi):
-    return m + A * np.exp(-beta * t) * np.cos(omega * t + phi)
-
-
-def fit_damped_cosine(t, y, omega_guess, beta_guess=0.0):
-    """curve_fit of y = m + A exp(-beta t) cos(omega t + phi); omega started from zero crossings."""
-    from scipy.optimize import curve_fit
-
-    t, y = np.asarray(t, float), np.asarray(y, float)
-    m0 = float(np.mean(y[len(y) // 2:])) if len(y) > 4 else float(np.mean(y))
-    s = np.sign(y - m0)
-    zc = np.nonzero(s[:-1] * s[1:] < 0)[0]
-    w0 = omega_guess
-    if len(zc) >= 3:
-        w0 = math.pi / float(np.mean(np.diff(t[zc])))
-    p0 = [m0, float(y[0] - m0), max(beta_guess, 1e-6), w0, 0.0]
-    popt, _ = curve_fit(damped_cosine, t, y, p0=p0, maxfev=20000)
-    m, A, beta, omega, phi = (float(v) for v in popt)
-    if A < 0:
-        A, phi = -A, phi + math.pi
-    omega = abs(omega)
-    phi = (phi + math.pi) % (2 * math.pi) - math.pi
-    resid = y - damped_cosine(t, *popt)
-    return {"omega": omega, "beta": beta, "period": 2 * math.pi / omega, "mean": m,
-            "amplitude": A, "phase": phi, "rms_residual": float(np.sqrt(np.mean(resid ** 2)))}
-
-
-def droplet_metrics(series, sigma, rho, nu, R, dim):
-    w_ref = analytic.drop_omega(sigma, rho, R, dim)
-    b_ref = analytic.drop_damping(nu, R, dim)
-    fit = fit_damped_cosine(series["t"], series["a_x"], w_ref, b_ref)
-    p_ref = 2 * math.pi / w_ref
-    metrics = {"m_period": fit["period"], "m_period_rel_err": (fit["period"] - p_ref) / p_ref,
-               "m_damping": fit["beta"], "m_damping_rel_err": (fit["beta"] - b_ref) / b_ref}
-    fit.update({"omega_ref": w_ref, "period_ref": p_ref, "beta_ref": b_ref})
-    return metrics, fit
-
-
 # ----------------------------------------------------------------------------------------- Poiseuille
-def probe_key(t):
-    return "t" + f"{t:g}".replace(".", "_")
-
-
 def poiseuille_profiles(case_dir, plan, L):
     grid = plan["grid"]
     F = float(np.linalg.norm(plan["body_force"]))
@@ -184,25 +115,6 @@ def poiseuille_profiles(case_dir, plan, L):
     for t, f in read_fields(case_dir, ["U"], grid):
         U = f["U"][:, 0].reshape(grid.shape, order="F")
         u = U[i, :, :].mean(axis=1)
-        u_ref = analytic.poiseuille_series(y - y0, t, F, nu, L)
+        u_ref = poiseuille_u(y - y0, t, F, nu, L)
         rows.append(pd.DataFrame({"t": t, "y": y - y0, "u": u, "u_ref": u_ref}))
     return pd.concat(rows, ignore_index=True)
-
-
-def poiseuille_metrics(profiles, F, nu, L, probe_times=PROBE_TIMES):
-    umax = analytic.poiseuille_umax(F, nu, L)
-    times = np.unique(profiles["t"].to_numpy())
-
-    def errs(t):
-        p = profiles[profiles["t"] == t]
-        d = (p["u"] - p["u_ref"]).to_numpy() / umax
-        return float(np.sqrt(np.mean(d ** 2))), float(np.abs(d).max())
-
-    out = {}
-    l2, linf = errs(times[-1])
-    out["m_l2_steady"], out["m_linf_steady"] = l2, linf
-    for tp in probe_times:
-        j = np.nonzero(np.abs(times - tp) <= 1e-9 + 1e-6 * tp)[0]
-        l2, linf = errs(times[j[0]]) if len(j) else (float("nan"), float("nan"))
-        out["m_l2_" + probe_key(tp)], out["m_linf_" + probe_key(tp)] = l2, linf
-    return out

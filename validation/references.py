@@ -1,0 +1,27 @@
+"""Experimental reference data, read from validation/references/experimental/ (each file names its source).
+
+- Martin & Moyce (1952), Phil. Trans. R. Soc. Lond. A 244:312-324, n^2 = 2 column: Table 2 (surge front
+  Z = x/a against T = t sqrt(2g/a)) and Table 6 (residual height H = h/(2a) against tau = t sqrt(g/a)),
+  each with (0, 1) prepended; transcribed as documented in the files' header lines.
+"""
+from pathlib import Path
+
+import pandas as pd
+
+EXPERIMENTAL = Path(__file__).resolve().parent / "references" / "experimental"
+
+
+def _read(name):
+    return pd.read_csv(EXPERIMENTAL / name, comment="#")
+
+
+def martin_moyce_front():
+    """(T, Z) arrays of Martin & Moyce Table 2."""
+    d = _read("martin_moyce_front.csv")
+    return d["T"].to_numpy(float), d["Z"].to_numpy(float)
+
+
+def martin_moyce_height():
+    """(tau, H) arrays of Martin & Moyce Table 6."""
+    d = _read("martin_moyce_height.csv")
+    return d["tau"].to_numpy(float), d["H"].to_numpy(float)
