@@ -247,19 +247,42 @@ class Simulation:
             nb.gather(getattr(self, name), order, out)
             setattr(self, name, out)
 
-    def evaluate(self):
-        """Sort by cell, then density (summation), EOS, walls, normals, forces: fills acc, drho."""
+    def evaluate(self, timings=None):
+        """Sort by cell, then density (summation), EOS, walls, normals, forces: fills acc, drho.
+
+        `timings`: a dict to which the seconds of each stage are added (sph.bench's profile)."""
         P, G, m, prm = self.P, self.grid, self.mod, self.prm
+        clock = time.perf_counter if timings is not None else None
+        if clock:
+            t0 = clock()
         self.sort()
+        if clock:
+            t1 = clock()
+            timings["sort"] = timings.get("sort", 0.0) + t1 - t0
+            t0 = t1
         args = (self.start, G.lo, G.cell, G.ncell, prm)
         if not self.continuity:
             m.density_summation(P.pos, P.mass, P.fl, P.rho, *args)
         m.equation_of_state(P.rho, P.fl, P.p, prm)
+        if clock:
+            t1 = clock()
+            timings["density_eos"] = timings.get("density_eos", 0.0) + t1 - t0
+            t0 = t1
         m.wall_extrapolation(P.pos, P.vel, P.rho, P.p, P.fl, *args)
+        if clock:
+            t1 = clock()
+            timings["walls"] = timings.get("walls", 0.0) + t1 - t0
+            t0 = t1
         if self.has_st or self.has_shift:
             m.colour_normals(P.pos, P.mass, P.rho, P.fl, *args, self.nhat, self.nmag, self.shift)
+        if clock:
+            t1 = clock()
+            timings["normals"] = timings.get("normals", 0.0) + t1 - t0
+            t0 = t1
         m.interactions(P.pos, P.vel, P.rho, P.p, P.mass, P.fl, self.nhat, self.nmag, *args,
                        self.acc, self.drho)
+        if clock:
+            timings["interactions"] = timings.get("interactions", 0.0) + clock() - t0
 
     # ---- time stepping ---------------------------------------------------------------------------
     def update_stats(self):
@@ -353,10 +376,11 @@ class Simulation:
         return row
 
 
-def run(sim, t_end=None, output_times=(), on_output=None, progress=None):
+def run(sim, t_end=None, output_times=(), on_output=None, progress=None, on_step=None):
     """Advance `sim` to t_end, landing exactly on each output time and calling on_output(sim) there.
 
-    `progress(sim, t_end, wall_seconds)` is called about every second of wall time.
+    `progress(sim, t_end, wall_seconds)` is called about every second of wall time; `on_step(sim)` after
+    every step (checkpoints).
     """
     t_end = sim.scene["numerics"]["t_end"] if t_end is None else t_end
     if sim.stats is None:
@@ -375,6 +399,8 @@ def run(sim, t_end=None, output_times=(), on_output=None, progress=None):
                 raise Unstable(f"max_steps = {max_steps} reached at t = {sim.t:.6g} s", quantity="max_steps",
                                step=sim.steps, t=sim.t, ids=[])
             sim.step(t_out)
+            if on_step is not None:
+                on_step(sim)
             now = time.perf_counter()
             if progress is not None and now - last > 1.0:
                 progress(sim, t_end, now - t_wall)

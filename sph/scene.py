@@ -27,6 +27,7 @@ CHOICES = {
     ("physics", "wall_slip"): ("no_slip", "free_slip"),
     ("numerics", "kernel"): ("wendland_c2", "cubic_spline", "quintic_spline", "mueller_2003"),
     ("numerics", "integrator"): ("verlet", "symplectic", "kdk"),
+    ("validation", "analysis"): ("none", "dam_break", "droplet", "poiseuille"),
 }
 POSITIVE = {
     ("case", "length_scale"), ("fluid", "rho0"), ("physics", "c0"), ("physics", "gamma"),
@@ -226,6 +227,8 @@ def _check(data, defaults, file):
         g[key] = [float(x) for x in v]
     if not all(a < b for a, b in zip(g["domain_min"], g["domain_max"])):
         err("geometry", "domain_max", "must exceed domain_min on every axis")
+    if g["periodic"] == []:
+        g["periodic"] = [False] * dim
     if len(g["periodic"]) != dim or not all(isinstance(x, bool) for x in g["periodic"]):
         err("geometry", "periodic", f"expected {dim} booleans, got {g['periodic']!r}")
     for f in g["walls"]:

@@ -1,0 +1,288 @@
+"""Solver benchmark: particle-steps per second, cost per pair, compile times, cost of each physics term.
+
+``python -m sph.bench [--json FILE] [--quick]`` (``sph bench --json FILE``) prints one table and
+optionally writes everything as JSON. The case is a 2D dam-break-like tank: a block of fluid on the
+floor of a tank about 3 times as long (walls x-, x+, y-, empty space above and beside the block),
+Wendland C2, h = 1.3 dx, Tait EOS, morris_1997 viscosity, gravity, Verlet. Two density sets:
+
+- ``dambreak``: continuity + fourtakas_2019 diffusion (the realistic set);
+- ``continuity``: the plain continuity equation.
+
+Rates are *fluid* particle-steps per second of ``Simulation.step()`` (update + sort + evaluate + the
+guard-rail reductions), medians over blocks of steps after a warm-up, at 1 and 2 Numba threads.
+The cost per pair is the time of a step (and of the interactions pass) divided by the number of
+unordered pairs closer than the support radius with at least one fluid particle, counted once.
+Compile times are measured in subprocesses with empty cache directories (SPH_CACHE_DIR and
+NUMBA_CACHE_DIR, so nothing of sph's own kernels is reused either) and again with the same (now
+warm) directories. The machine is shared: set OMP_WAIT_POLICY=passive and
+NUMBA_THREADING_LAYER=workqueue (done here when unset), or spinning threads make 2 threads slower.
+"""
+import os
+
+os.environ.setdefault("OMP_WAIT_POLICY", "passive")
+os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import platform  # noqa: E402
+import statistics  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+from numba import njit, prange  # noqa: E402
+
+from .integrate import VERLET_EULER_EVERY, Simulation, verlet_update  # noqa: E402
+from .scene import scene_from_dict  # noqa: E402
+from .state import build_particles  # noqa: E402
+from .timestep import time_step  # noqa: E402
+
+DX = 1e-3
+SETS = {
+    "dambreak": dict(density="continuity", density_diffusion="fourtakas_2019", gravity=[0.0, -9.81]),
+    "continuity": dict(density="continuity", density_diffusion="none", gravity=[0.0, -9.81]),
+}
+# the cost of leaving terms out: same particles, plain continuity
+TERM_SETS = {
+    "pressure+viscosity": dict(density="continuity", density_diffusion="none", gravity="none"),
+    "+gravity": dict(density="continuity", density_diffusion="none", gravity=[0.0, -9.81]),
+    "+surface_tension": dict(density="continuity", density_diffusion="none", gravity=[0.0, -9.81],
+                             surface_tension="csf_morris_2000"),
+}
+
+
+def tank_scene(n_fluid, physics):
+    """A tank with a fluid block of about n_fluid particles (aspect 2.5:1) on its floor, dx = 1 mm."""
+    nx = int(round(math.sqrt(2.5 * n_fluid)))
+    ny = int(math.ceil(n_fluid / nx))
+    fx, fy = nx * DX, ny * DX
+    ph = dict(eos="tait", c0=10.0 * math.sqrt(2.0 * 9.81 * fy), viscosity="morris_1997", delta=0.1)
+    ph.update(physics)
+    d = {
+        "case": {"name": "bench_tank", "dim": 2, "length_scale": 1.0},
+        "fluid": {"rho0": 1000.0, "nu": 1e-6, "sigma": 0.07},
+        "geometry": {"domain_min": [0.0, 0.0], "domain_max": [round(3.2 * fx, 9), round(2.0 * fy, 9)],
+                     "walls": ["x-", "x+", "y-"],
+                     "fluid": [{"kind": "box", "min": [0.0, 0.0], "max": [fx, fy]}]},
+        "physics": ph,
+        "numerics": {"kernel": "wendland_c2", "h_over_dx": 1.3, "resolution": 1.0 / DX,
+                     "integrator": "verlet", "t_end": 1.0},
+    }
+    return scene_from_dict(d, name="bench")
+
+
+@njit(cache=True, parallel=True)
+def _count_pairs(pos, fl, start, lo, cell, ncell, H):
+    """Unordered pairs (i < j) with |r_ij| < H and at least one fluid particle, and the candidate
+    (i, j) tests of the 3x3 cells around each fluid i (what the gather loops examine)."""
+    n = pos.shape[1]
+    pairs = np.zeros(n, dtype=np.int64)
+    cand = np.zeros(n, dtype=np.int64)
+    for i in prange(n):
+        cx = min(max(int((pos[0, i] - lo[0]) / cell[0]), 0), ncell[0] - 1)
+        cy = min(max(int((pos[1, i] - lo[1]) / cell[1]), 0), ncell[1] - 1)
+        for oy in range(-1, 2):
+            y = cy + oy
+            if y < 0 or y >= ncell[1]:
+                continue
+            for ox in range(-1, 2):
+                x = cx + ox
+                if x < 0 or x >= ncell[0]:
+                    continue
+                k = x + ncell[0] * y
+                for j in range(start[k], start[k + 1]):
+                    if fl[i] > 0.0:
+                        cand[i] += 1
+                    if j <= i or (fl[i] == 0.0 and fl[j] == 0.0):
+                        continue
+                    dx = pos[0, i] - pos[0, j]
+                    dy = pos[1, i] - pos[1, j]
+                    if dx * dx + dy * dy < H * H:
+                        pairs[i] += 1
+    return pairs.sum(), cand.sum()
+
+
+def _prepared(scene, particles=None):
+    sim = Simulation(scene, particles.copy() if particles is not None else None)
+    sim.initialise()
+    for _ in range(2):
+        sim.step()
+    return sim
+
+
+def _step_rate(sim, threads, blocks, steps):
+    """Median seconds per Simulation.step() over `blocks` blocks of `steps` steps."""
+    numba.set_num_threads(threads)
+    sim.step()
+    per = []
+    for _ in range(blocks):
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            sim.step()
+        per.append((time.perf_counter() - t0) / steps)
+    return statistics.median(per), per
+
+
+def _stage_profile(sim, threads, steps):
+    """Median seconds per stage: update (verlet kernel), sort, density/EOS, walls, normals,
+    interactions, stats (the guard-rail reductions); the Verlet branch of Simulation.step()."""
+    numba.set_num_threads(threads)
+    P = sim.P
+    rows = []
+    for _ in range(steps):
+        t = {}
+        dt, _ = time_step(sim.scene, sim.stats["umax"], sim.stats["amax"])
+        sim.dt = dt
+        euler = sim.steps % VERLET_EULER_EVERY == 0
+        t0 = time.perf_counter()
+        verlet_update(P.pos, P.vel, sim.vel_prev, P.rho, sim.rho_prev, sim.acc, sim.drho, P.fl,
+                      dt, euler, sim.lo, sim.length, sim.periodic)
+        t["update"] = time.perf_counter() - t0
+        sim.evaluate(timings=t)
+        P = sim.P
+        sim.t += dt
+        sim.steps += 1
+        t0 = time.perf_counter()
+        sim.update_stats()
+        sim.check()
+        t["stats"] = time.perf_counter() - t0
+        rows.append(t)
+    return {k: statistics.median(r.get(k, 0.0) for r in rows) for k in rows[0]}
+
+
+_COMPILE_SNIPPET = """
+import time, json, sys
+t0 = time.perf_counter()
+from sph.bench import tank_scene, SETS
+from sph.integrate import Simulation
+t1 = time.perf_counter()
+sim = Simulation(tank_scene(2000, SETS["dambreak"]))
+sim.initialise()
+sim.step()
+t2 = time.perf_counter()
+print(json.dumps({"import_s": t1 - t0, "compile_and_first_step_s": t2 - t1}))
+"""
+
+
+def compile_times():
+    """Cold (empty SPH_CACHE_DIR and NUMBA_CACHE_DIR) and warm (same directories) start, in subprocesses."""
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="sph_bench_cache_") as d:
+        env = dict(os.environ, SPH_CACHE_DIR=os.path.join(d, "sph"), NUMBA_CACHE_DIR=os.path.join(d, "numba"))
+        for label in ("cold", "warm"):
+            t0 = time.perf_counter()
+            r = subprocess.run([sys.executable, "-c", _COMPILE_SNIPPET], env=env, capture_output=True,
+                               text=True, check=True)
+            wall = time.perf_counter() - t0
+            res = json.loads(r.stdout.strip().splitlines()[-1])
+            res["process_s"] = wall
+            out[label] = res
+    return out
+
+
+def run_bench(n_fluid=(50_000, 100_000), threads=(1, 2), blocks=5, steps=5, compile=True, log=print):
+    """All benchmark numbers as a dict (see the module docstring)."""
+    max_threads = numba.config.NUMBA_NUM_THREADS
+    threads = [t for t in threads if t <= max_threads]
+    res = {"machine": {"python": sys.version.split()[0], "numba": numba.__version__, "numpy": np.__version__,
+                       "cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
+                       "numba_threads_max": max_threads, "threading_layer": os.environ.get("NUMBA_THREADING_LAYER"),
+                       "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY")},
+           "method": {"blocks": blocks, "steps_per_block": steps, "statistic": "median over blocks",
+                      "rate_unit": "fluid particle-steps per second of Simulation.step()"},
+           "cases": [], "terms": None, "compile": None}
+    old_threads = numba.get_num_threads()
+    try:
+        for n in n_fluid:
+            for set_name, phys in SETS.items():
+                scene = tank_scene(n, phys)
+                sim = _prepared(scene)
+                nf, nt = sim.P.n_fluid, sim.P.n
+                G = sim.grid
+                npair, ncand = _count_pairs(sim.P.pos, sim.P.fl, sim.start, G.lo, G.cell, G.ncell, sim.prm[0])
+                case = {"n_fluid_target": n, "set": set_name, "n_fluid": nf, "n_total": nt,
+                        "n_wall": nt - nf, "pairs": int(npair), "candidates": int(ncand),
+                        "pairs_per_fluid": npair / nf, "candidates_per_fluid": ncand / nf, "threads": {}}
+                for th in threads:
+                    med, per = _step_rate(sim, th, blocks, steps)
+                    prof = _stage_profile(sim, th, steps)
+                    case["threads"][str(th)] = {
+                        "step_s": med, "step_s_blocks": per, "rate": nf / med,
+                        "ns_per_pair_step": med / npair * 1e9,
+                        "ns_per_pair_interactions": prof["interactions"] / npair * 1e9,
+                        "stages_s": prof}
+                    log(f"  {set_name:10s} n_fluid={nf:7d} threads={th}: {nf / med / 1e6:6.2f} M particle-steps/s"
+                        f"  ({med * 1e3:.2f} ms/step)")
+                res["cases"].append(case)
+        # the cost of each term, on the same particles (the largest case), 2 threads (or the most available)
+        th = max(threads)
+        n = max(n_fluid)
+        P = build_particles(tank_scene(n, TERM_SETS["+gravity"]))
+        terms = {}
+        for name, phys in TERM_SETS.items():
+            sim = _prepared(tank_scene(n, phys), P)
+            med, _ = _step_rate(sim, th, blocks, steps)
+            terms[name] = {"step_s": med, "stages_s": _stage_profile(sim, th, steps)}
+            log(f"  terms {name:20s}: {med * 1e3:.2f} ms/step")
+        base = terms["pressure+viscosity"]["step_s"]
+        for v in terms.values():
+            v["ratio"] = v["step_s"] / base
+        res["terms"] = {"threads": th, "n_fluid": n, "sets": terms}
+    finally:
+        numba.set_num_threads(old_threads)
+    if compile:
+        res["compile"] = compile_times()
+    return res
+
+
+def format_table(res):
+    lines = []
+    stages = ["update", "sort", "density_eos", "walls", "normals", "interactions", "stats"]
+    lines.append(f"{'case':<22}{'thr':>4}{'M p-steps/s':>12}{'ms/step':>9}{'ns/pair':>9}{'ns/pair int':>12}  "
+                 + " ".join(f"{s[:6]:>6}" for s in stages) + "  (ms)")
+    for c in res["cases"]:
+        for th, r in c["threads"].items():
+            name = f"{c['set']} {c['n_fluid'] // 1000}k"
+            lines.append(f"{name:<22}{th:>4}{r['rate'] / 1e6:>12.2f}{r['step_s'] * 1e3:>9.2f}"
+                         f"{r['ns_per_pair_step']:>9.2f}{r['ns_per_pair_interactions']:>12.2f}  "
+                         + " ".join(f"{r['stages_s'].get(s, 0.0) * 1e3:>6.2f}" for s in stages))
+    for c in res["cases"][:2]:
+        lines.append(f"  {c['set']} {c['n_fluid']}: {c['n_wall']} wall particles, {c['pairs_per_fluid']:.1f} pairs "
+                     f"and {c['candidates_per_fluid']:.1f} candidates per fluid particle")
+    t = res["terms"]
+    if t:
+        lines.append(f"terms ({t['n_fluid']} fluid, {t['threads']} threads, same particles):")
+        for name, v in t["sets"].items():
+            lines.append(f"  {name:<22}{v['step_s'] * 1e3:>8.2f} ms/step  x{v['ratio']:.3f}  "
+                         + " ".join(f"{s[:6]}={v['stages_s'].get(s, 0.0) * 1e3:.2f}" for s in stages))
+    if res["compile"]:
+        for k, v in res["compile"].items():
+            lines.append(f"compile {k}: {v['compile_and_first_step_s']:.2f} s to the first step "
+                         f"(import {v['import_s']:.2f} s, process {v['process_s']:.2f} s)")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="sph bench", description=__doc__.split("\n")[0])
+    ap.add_argument("--json", help="write the results as JSON to this file")
+    ap.add_argument("--quick", action="store_true", help="100k only, fewer repeats, no compile timing")
+    ap.add_argument("--no-compile", action="store_true", help="skip the compile-time subprocesses")
+    a = ap.parse_args(argv)
+    kw = dict(n_fluid=(100_000,), blocks=3, steps=3, compile=False) if a.quick else {}
+    if a.no_compile:
+        kw["compile"] = False
+    res = run_bench(**kw)
+    print(format_table(res))
+    if a.json:
+        os.makedirs(os.path.dirname(os.path.abspath(a.json)), exist_ok=True)
+        with open(a.json, "w") as f:
+            json.dump(res, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

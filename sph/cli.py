@@ -1,0 +1,105 @@
+"""The `sph` command: run, surface, bench (the solver) and foam, validate, report (the suite).
+
+Bad input (a scene with a wrong key, an impossible value, particles outside the domain, a missing
+file) prints one line naming what is wrong and exits with code 2, before anything is written.
+"""
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def _run(argv):
+    from .integrate import Simulation
+    from .scene import SceneError, load_scene
+
+    ap = argparse.ArgumentParser(prog="sph run", description="Run one scene file.")
+    ap.add_argument("scene")
+    ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    help="override any scene key (checked like the file)")
+    ap.add_argument("--out", default=None, help="output folder (default out/<case>)")
+    ap.add_argument("--quiet", action="store_true", help="no progress line")
+    args = ap.parse_args(argv)
+    try:
+        scene = load_scene(args.scene, args.set)
+        sim = Simulation(scene)
+    except (SceneError, ValueError) as e:
+        print(f"sph run: error: {e}", file=sys.stderr)
+        return 2
+    out = Path(args.out or Path("out") / scene.name)
+    if out.exists() and not out.is_dir():
+        print(f"sph run: error: --out {out} exists and is not a folder", file=sys.stderr)
+        return 2
+    try:
+        from validation import cases  # the case's analysis, when the suite is installed beside the solver
+        analysis = cases.analysis_for(scene)
+    except ImportError:
+        analysis = None
+    from .run import run_scene
+
+    summary, sim = run_scene(scene, out, observers=[analysis] if analysis else [], progress=not args.quiet,
+                             sim=sim)
+    if summary["status"] == "ok" and analysis is not None:
+        files, metrics = analysis.finish()
+        cases.write_files(out, files)
+        summary["metrics"] = metrics
+        from .io import write_json
+        write_json(out / "summary.json", summary)
+    print(json.dumps({k: summary[k] for k in ("case", "status", "steps", "wall_time_s", "metrics")}, indent=1))
+    return 0 if summary["status"] == "ok" else 3
+
+
+def _bench(argv):
+    from .bench import main as bench_main
+
+    return bench_main(argv)
+
+
+def _surface(argv):
+    from .surface.cli import main_surface
+
+    return main_surface(argv)
+
+
+def _foam(argv):
+    from validation.openfoam import main_foam
+
+    return main_foam(argv)
+
+
+def _validate(argv):
+    from validation.sweep import main_validate
+
+    return main_validate(argv)
+
+
+def _report(argv):
+    from reports.build import main_report
+
+    return main_report(argv)
+
+
+COMMANDS = {"run": _run, "surface": _surface, "bench": _bench, "foam": _foam, "validate": _validate,
+            "report": _report}
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] in ("-h", "--help") or argv[0] not in COMMANDS:
+        print("usage: sph {" + ",".join(COMMANDS) + "} ...\n"
+              "  run SCENE.toml [--set section.key=value ...] [--out DIR]   run one scene\n"
+              "  surface PARTICLES.vtp --out SURFACE.vtp [...]             free-surface mesh (histopyramid MC)\n"
+              "  bench [--json FILE]                                        solver benchmarks\n"
+              "  foam SCENE.toml --resolution N                             the scene in OpenFOAM interFoam\n"
+              "  validate [--quick] [--cases ...] [--jobs N]                sweeps, results table, report\n"
+              "  report [--table T] [--out DIR]                             rebuild the HTML report",
+              file=sys.stderr if argv and argv[0] not in ("-h", "--help") else sys.stdout)
+        return 0 if argv and argv[0] in ("-h", "--help") else 2
+    try:
+        return COMMANDS[argv[0]](argv[1:])
+    except SystemExit as e:  # argparse: exit 2 on bad arguments
+        return e.code if isinstance(e.code, int) else 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,124 @@
+"""One obvious path from a scene to a result folder: `run_scene(scene, out_dir)`.
+
+Writes into out_dir: `particles/particles_NNNN.vtp` + `particles.pvd` (every output interval),
+`surface/surface_NNNN.vtp` + `surface.pvd` when `output.surface` is set, `diagnostics.csv` (t, dt and
+its limit, kinetic energy, momentum, mass, max |rho/rho0 - 1|, max speed, counts) and `summary.json`
+(case, dim, counts, steps, wall time, compile time, status "ok" | "unstable", the reason, the scene).
+A run that goes unstable writes its last good state (`last_good.vtp`), says why in summary.json and
+on stderr, and returns status "unstable"; it is never written out as a result.
+"""
+import math
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from . import io
+from .integrate import Simulation, Unstable, run
+
+
+class Progress:
+    """Steps, simulated time and ETA on stderr, about every 2 s (a line each 10 s when not a terminal)."""
+
+    def __init__(self, name, stream=sys.stderr):
+        self.name, self.stream = name, stream
+        self.tty = stream.isatty()
+        self.last = 0.0
+
+    def __call__(self, sim, t_end, wall):
+        if not self.tty and wall - self.last < 10.0:
+            return
+        self.last = wall
+        frac = sim.t / t_end if t_end > 0 else 1.0
+        eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
+        line = (f"{self.name}: step {sim.steps}  t = {sim.t:.4g}/{t_end:.4g} s ({100 * frac:.0f} %)  "
+                f"dt = {sim.dt:.2e} ({sim.dt_limit})  wall {wall:.0f} s  ETA {eta:.0f} s")
+        self.stream.write(("\r" + line + "   ") if self.tty else line + "\n")
+        self.stream.flush()
+
+    def close(self):
+        if self.tty:
+            self.stream.write("\n")
+
+
+def output_times(scene):
+    t_end = scene["numerics"]["t_end"]
+    dt = scene["output"]["interval"] or t_end / 50
+    n = int(math.floor(t_end / dt + 1e-9))
+    return [k * dt for k in range(n + 1)] + ([t_end] if n * dt < t_end - 1e-12 else [])
+
+
+def run_scene(scene, out_dir, observers=(), progress=True, sim=None):
+    """Run a checked scene into out_dir; observers are objects with times() and observe(sim)."""
+    threads = scene["numerics"]["threads"]
+    if threads > 0:
+        import numba
+
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    sim = sim or Simulation(scene)  # raises before anything is written if particles are outside
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    particle_times = output_times(scene)
+    times = sorted(set(particle_times) | {t for o in observers for t in o.times()})
+    want_particles = scene["output"]["particles"]
+    want_surface = scene["output"]["surface"]
+    series = {"particles": [], "surface": []}
+    diag = []
+    last_good = {}
+    tol = 1e-9 * max(1.0, scene["numerics"]["t_end"])
+
+    def on_output(s):
+        last_good["P"] = s.P.copy()
+        last_good["t"] = s.t
+        for o in observers:
+            if any(abs(s.t - t) <= tol for t in o.times()):
+                o.observe(s)
+        if not any(abs(s.t - t) <= tol for t in particle_times):
+            return
+        diag.append(s.diagnostics_row())
+        k = len(diag) - 1
+        if want_particles:
+            name = f"particles/particles_{k:04d}.vtp"
+            io.write_vtp(out / name, io.particles_polydata(s.P))
+            series["particles"].append((s.t, name))
+            io.write_pvd(out / "particles.pvd", series["particles"])
+        if want_surface:
+            from .surface import surface_from_particles
+
+            f = s.P.fl > 0
+            pts = s.P.pos[:, f].T
+            mesh = surface_from_particles(pts, scene.dx, volumes=s.P.mass[f] / s.P.rho[f])
+            name = f"surface/surface_{k:04d}.vtp"
+            io.write_vtp(out / name, mesh)
+            series["surface"].append((s.t, name))
+            io.write_pvd(out / "surface.pvd", series["surface"])
+
+    prog = Progress(scene.name) if progress else None
+    status, reason, info = "ok", "", {}
+    t0 = time.perf_counter()
+    try:
+        run(sim, output_times=times, on_output=on_output, progress=prog)
+    except Unstable as e:
+        status, reason, info = "unstable", str(e), e.info
+        if "P" in last_good:
+            io.write_vtp(out / "last_good.vtp", io.particles_polydata(last_good["P"]))
+        diag.append(sim.diagnostics_row())
+        print(f"\n{scene.name}: UNSTABLE: {e}", file=sys.stderr)
+    finally:
+        if prog is not None:
+            prog.close()
+    wall = time.perf_counter() - t0
+    io.write_csv(out / "diagnostics.csv", pd.DataFrame(diag))
+    summary = {
+        "case": scene.name, "dim": scene.dim, "n_fluid": sim.P.n_fluid, "n_wall": sim.P.n - sim.P.n_fluid,
+        "dx": scene.dx, "h": scene.h, "resolution": scene["numerics"]["resolution"], "steps": sim.steps,
+        "t": sim.t, "wall_time_s": wall, "compile_time_s": sim.compile_time, "status": status,
+        "status_reason": reason, "unstable": {k: v for k, v in info.items()} if info else None,
+        "last_good_t": last_good.get("t"), "metrics": {}, "overrides": scene.overrides,
+        "scene": scene.to_dict(),
+        "particle_steps_per_s": sim.P.n_fluid * sim.steps / max(wall - sim.compile_time, 1e-9),
+    }
+    io.write_json(out / "summary.json", summary)
+    return summary, sim
+
