@@ -1,0 +1,284 @@
+"""`sph validate`: the validation sweep, the results table and the report.
+
+For every case: an SPH resolution sweep, a sweep over the settings that matter for cost and accuracy
+(kernel, viscosity model, density diffusion, CFL coefficient) at the base resolution, the interFoam
+resolution sweep, then sweep-level metrics (observed convergence order, SPH front against interFoam),
+gates, rows appended to `results/results.parquet` and the HTML report rebuilt. Runs execute in local
+processes (`--jobs`); a run whose inputs have not changed is read from its cache folder, not rerun.
+"""
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import gates as gates_mod
+from .metrics import observed_order, rms
+from .runner import REPO, run_sph, runs_root
+
+CASES_DIR = REPO / "cases"
+TABLE = REPO / "results" / "results.parquet"
+
+
+@dataclass(frozen=True)
+class Job:
+    case: str
+    solver: str                    # "sph" | "interfoam"
+    resolution: float
+    settings: tuple = ()           # (("section.key", value), ...)
+    est_s: float = 10.0            # expected wall time on this 2-core machine, for the up-front estimate
+
+    @property
+    def label(self):
+        s = ", ".join(f"{k}={v}" for k, v in self.settings)
+        return f"{self.solver} {self.case} @ {self.resolution:g}" + (f" [{s}]" if s else "")
+
+
+@dataclass
+class Plan:
+    sph_res: dict = field(default_factory=dict)     # case -> resolutions
+    foam_res: dict = field(default_factory=dict)    # case -> resolutions
+    settings: dict = field(default_factory=dict)    # case -> [overrides at the base resolution]
+
+
+# Expected seconds per run (measured here, 2 cores): used for the up-front estimate only.
+def _estimate(case, solver, res):
+    base = {"dam_break_2d": (20, 7), "droplet_2d": (15, 7), "droplet_3d": (10, 120), "poiseuille_2d": (20, 3),
+            "dam_break_3d": (12, 120)}
+    if solver == "interfoam":
+        base = {"dam_break_2d": (20, 8), "droplet_2d": (10, 10), "droplet_3d": (10, 110),
+                "poiseuille_2d": (20, 10), "dam_break_3d": (10, 200)}
+    r0, t0 = base.get(case, (res, 30))
+    dim = 3 if case.endswith("3d") else 2
+    return t0 * (res / r0) ** (dim + 1)
+
+
+QUICK = Plan(
+    sph_res={"poiseuille_2d": [10.0, 20.0], "dam_break_2d": [20.0, 40.0], "droplet_2d": [15.0, 20.0],
+             "droplet_3d": [8.0, 10.0], "dam_break_3d": [8.0, 12.0]},
+    foam_res={"poiseuille_2d": [10.0, 20.0], "dam_break_2d": [10.0, 20.0], "droplet_2d": [10.0]},
+    settings={"dam_break_2d": [{"physics.density_diffusion": "none"}, {"numerics.kernel": "cubic_spline"}]},
+)
+FULL = Plan(
+    sph_res={"poiseuille_2d": [10.0, 20.0, 40.0], "dam_break_2d": [20.0, 40.0, 80.0],
+             "droplet_2d": [15.0, 20.0, 30.0], "droplet_3d": [10.0, 15.0], "dam_break_3d": [12.0, 16.0]},
+    foam_res={"poiseuille_2d": [10.0, 20.0, 40.0], "dam_break_2d": [10.0, 20.0, 40.0],
+              "droplet_2d": [10.0, 20.0], "droplet_3d": [10.0]},
+    settings={
+        "dam_break_2d": [{"numerics.kernel": "cubic_spline"}, {"numerics.kernel": "quintic_spline"},
+                         {"physics.density_diffusion": "none"}, {"physics.density_diffusion": "molteni_2009"},
+                         {"numerics.cfl": 0.1}, {"numerics.h_over_dx": 1.5}],
+        "droplet_2d": [{"physics.shifting_coefficient": 1.0}, {"numerics.h_over_dx": 1.5},
+                       {"physics.surface_tension": "colour_field_mueller_2003"}],
+        "poiseuille_2d": [{"numerics.kernel": "wendland_c2", "numerics.h_over_dx": 1.3},
+                          {"physics.viscosity": "mueller_2003"}],
+    },
+)
+
+
+def plan_jobs(plan, cases=None, with_foam=True):
+    jobs = []
+    for case, rs in plan.sph_res.items():
+        if cases and case not in cases:
+            continue
+        for r in rs:
+            jobs.append(Job(case, "sph", r, est_s=_estimate(case, "sph", r)))
+        for s in plan.settings.get(case, []):
+            jobs.append(Job(case, "sph", rs[0], tuple(sorted(s.items())), est_s=_estimate(case, "sph", rs[0])))
+    if with_foam:
+        for case, rs in plan.foam_res.items():
+            if cases and case not in cases:
+                continue
+            jobs.extend(Job(case, "interfoam", r, est_s=_estimate(case, "interfoam", r)) for r in rs)
+    return jobs
+
+
+def execute(job, out_root=None, threads=1):
+    """Run one job (in a worker process); returns its results row (status "failed" on an exception)."""
+    import numba
+
+    numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    scene_path = CASES_DIR / f"{job.case}.toml"
+    t0 = time.perf_counter()
+    try:
+        if job.solver == "sph":
+            ov = {"numerics.resolution": job.resolution, **dict(job.settings)}
+            return run_sph(scene_path, ov, out_root=out_root, progress=False)
+        from .openfoam import run_interfoam
+
+        return run_interfoam(scene_path, job.resolution, out_root=None if out_root is None else
+                             Path(out_root) / "openfoam", progress=False)
+    except Exception as e:  # a failed run is a row that says so, never a missing row
+        return {"run_key": f"failed-{job.case}-{job.solver}-{job.resolution:g}", "case": job.case,
+                "solver": job.solver, "settings": json.dumps(dict(job.settings), sort_keys=True),
+                "resolution": job.resolution, "n": 0, "steps": 0, "wall_time_s": time.perf_counter() - t0,
+                "compile_time_s": 0.0, "status": "failed", "status_reason": f"{type(e).__name__}: {e}",
+                "gates_json": "[]", "run_dir": "", "versions": "{}", "git_commit": "", "machine": "",
+                "timestamp": pd.Timestamp.now(tz="UTC").isoformat()}
+
+
+def sweep_metrics(rows):
+    """Sweep-level rows' additions: observed order per case and metric, SPH front vs interFoam."""
+    df = pd.DataFrame(rows)
+    extra = {}
+    if df.empty:
+        return extra
+    base = df[(df["status"] == "ok") & (df["settings"] == "{}")]
+    for (case, solver), g in base.groupby(["case", "solver"]):
+        for col in [c for c in g.columns if c.startswith("m_") and ("l2" in c or "rms" in c or "rel_err" in c)]:
+            gg = g[["resolution", col]].dropna()
+            if len(gg) >= 2:
+                extra[(case, solver, "order:" + col)] = observed_order(gg["resolution"], gg[col].abs())
+    # SPH dam-break front against the finest interFoam front, over T <= 3
+    foam = base[(base["solver"] == "interfoam") & (base["case"] == "dam_break_2d")]
+    if not foam.empty:
+        ref = foam.sort_values("resolution").iloc[-1]
+        fs = pd.read_csv(Path(ref["run_dir"]) / "series.csv")
+        for _, r in base[(base["solver"] == "sph") & (base["case"] == "dam_break_2d")].iterrows():
+            ss = pd.read_csv(Path(r["run_dir"]) / "series.csv")
+            Tq = fs["T"][fs["T"] <= 3.0]
+            v = rms(np.interp(Tq, ss["T"], ss["Z"]) - np.interp(Tq, fs["T"], fs["Z"]))
+            extra[(r["run_key"], "m_front_rms_vs_interfoam")] = v
+    return extra
+
+
+def apply_sweep_metrics(rows, extra):
+    """Fold the sweep metrics into the rows and (re)evaluate gates that need them."""
+    from sph.scene import load_scene
+
+    for row in rows:
+        key = (row["run_key"], "m_front_rms_vs_interfoam")
+        if key in extra:
+            row["m_front_rms_vs_interfoam"] = extra[key]
+        if row["status"] != "ok" or row["solver"] != "sph":
+            continue
+        scene = load_scene(CASES_DIR / f"{row['case']}.toml", {"numerics.resolution": row["resolution"]})
+        gl = gates_mod.load_gates(scene)
+        metrics = {k: v for k, v in row.items() if k.startswith("m_") and isinstance(v, float)}
+        res = gates_mod.evaluate(gl, metrics, row["resolution"]) if row["settings"] == "{}" else []
+        for g in gl:  # order gates: evaluated on the finest run of the sweep
+            if g["metric"].startswith("order:") and row["settings"] == "{}" and \
+                    math.isclose(row["resolution"], max(g.get("resolutions", [row["resolution"]]))):
+                v = extra.get((row["case"], "sph", g["metric"]))
+                ok = None if v is None or not math.isfinite(v) else bool(gates_mod.OPS[g["op"]](v, g["threshold"]))
+                res.append({"metric": g["metric"], "op": g["op"], "threshold": g["threshold"], "value": v,
+                            "passed": ok, "resolution": row["resolution"], "reason": g["reason"],
+                            "slow": g["slow"]})
+                row[g["metric"].replace("order:", "m_order_")] = v if v is not None else float("nan")
+        row["gates_json"] = json.dumps(res)
+    return rows
+
+
+def append_rows(rows, table=TABLE):
+    """Append rows whose run_key is not in the table yet; old rows stay (history across commits)."""
+    table = Path(table)
+    table.parent.mkdir(parents=True, exist_ok=True)
+    new = pd.DataFrame(rows)
+    if table.exists():
+        old = pd.read_parquet(table)
+        # the same run (same key, same timestamp) is never stored twice
+        seen = set(zip(old["run_key"], old["timestamp"]))
+        new = new[[(k, t) not in seen for k, t in zip(new["run_key"], new["timestamp"])]]
+        df = pd.concat([old, new], ignore_index=True)
+    else:
+        df = new
+    tmp = table.with_suffix(".tmp.parquet")
+    df.to_parquet(tmp, index=False)
+    os.replace(tmp, table)
+    return len(new)
+
+
+def main_validate(argv=None):
+    ap = argparse.ArgumentParser(prog="sph validate", description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="every case at two resolutions (<= 15 min on 2 cores)")
+    ap.add_argument("--cases", nargs="*", default=None, help="only these cases")
+    ap.add_argument("--jobs", type=int, default=max(1, (os.cpu_count() or 2) // 1), help="parallel runs")
+    ap.add_argument("--no-foam", action="store_true", help="skip interFoam runs")
+    ap.add_argument("--table", default=str(TABLE))
+    ap.add_argument("--report", default=str(REPO / "reports" / "site"))
+    ap.add_argument("--scheduler", default=None, help="Dask scheduler address (see validation.distributed)")
+    args = ap.parse_args(argv)
+    known = {p.stem for p in CASES_DIR.glob("*.toml") if not p.stem.startswith("_") and ".gates" not in p.name}
+    if args.cases:
+        bad = [c for c in args.cases if c not in known]
+        if bad:
+            print(f"sph validate: error: unknown case {bad[0]!r}; expected some of {sorted(known)}", file=sys.stderr)
+            return 2
+    if args.jobs < 1:
+        print("sph validate: error: --jobs must be >= 1", file=sys.stderr)
+        return 2
+    with_foam = not args.no_foam
+    if with_foam:
+        from .openfoam import available
+
+        ok, why = available()
+        if not ok:
+            print(f"sph validate: interFoam runs SKIPPED: {why}", file=sys.stderr)
+            with_foam = False
+    jobs = plan_jobs(QUICK if args.quick else FULL, args.cases, with_foam)
+    est = sum(j.est_s for j in jobs) / args.jobs
+    print(f"sph validate: {len(jobs)} runs ({'quick' if args.quick else 'full'}), expected about "
+          f"{est / 60:.0f} min on {args.jobs} process(es) if nothing is cached", file=sys.stderr)
+    t0 = time.perf_counter()
+    if args.scheduler:
+        from .distributed import run_on_cluster
+
+        rows = run_on_cluster(jobs, args.scheduler)
+    else:
+        rows = run_local(jobs, args.jobs)
+    rows = apply_sweep_metrics(rows, sweep_metrics(rows))
+    n_new = append_rows(rows, args.table)
+    print(f"sph validate: {len(rows)} runs in {time.perf_counter() - t0:.0f} s, {n_new} new rows in {args.table}",
+          file=sys.stderr)
+    failed = summarise(rows)
+    from reports.build import build_report
+
+    build_report(args.table, args.report)
+    return 0 if not failed else 1
+
+
+def run_local(jobs, n_jobs):
+    threads = max(1, (os.cpu_count() or 1) // n_jobs)
+    rows = []
+    t0 = time.perf_counter()
+    if n_jobs == 1:
+        for k, j in enumerate(jobs):
+            rows.append(execute(j, threads=threads))
+            _progress(k + 1, len(jobs), j, rows[-1], t0)
+        return rows
+    with ProcessPoolExecutor(max_workers=n_jobs) as ex:
+        futs = {ex.submit(execute, j, None, threads): j for j in jobs}
+        for k, f in enumerate(as_completed(futs)):
+            rows.append(f.result())
+            _progress(k + 1, len(jobs), futs[f], rows[-1], t0)
+    return rows
+
+
+def _progress(done, total, job, row, t0):
+    wall = time.perf_counter() - t0
+    eta = wall / done * (total - done)
+    print(f"[{done}/{total}] {job.label}: {row['status']} ({row['wall_time_s']:.1f} s)  elapsed {wall:.0f} s, "
+          f"ETA {eta:.0f} s", file=sys.stderr)
+
+
+def summarise(rows):
+    """Print every gate that failed; returns the list of failures."""
+    failed = []
+    for r in rows:
+        for g in json.loads(r.get("gates_json") or "[]"):
+            if g["passed"] is not True:
+                failed.append(f"{r['solver']} {r['case']} @ {r['resolution']:g}: " +
+                              gates_mod.failures([g])[0])
+        if r["status"] != "ok":
+            failed.append(f"{r['solver']} {r['case']} @ {r['resolution']:g}: {r['status']}: {r['status_reason'][:200]}")
+    print("sph validate: gates " + ("all pass" if not failed else f"{len(failed)} failing:"), file=sys.stderr)
+    for f in failed:
+        print("  FAIL " + f, file=sys.stderr)
+    return failed
