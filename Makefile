@@ -42,8 +42,11 @@ test: setup
 bench: setup
 	$(PY) -m sph.cli bench --json out/bench.json
 
+# The sweep (runs cached by input hash), the results table and reports/site; then the slow gates,
+# which read the runs the sweep just made.
 validate: setup
-	$(PY) -m sph.cli validate $(if $(QUICK),--quick,) $(if $(SCHEDULER),--scheduler $(SCHEDULER),)
+	$(PY) -m sph.cli validate $(if $(QUICK),--quick,) $(if $(SCHEDULER),--scheduler $(SCHEDULER),) $(VALIDATE_ARGS); \
+	  rc=$$?; $(if $(QUICK),exit $$rc,$(PY) -m pytest -q -p no:cacheprovider -m slow tests/test_accuracy.py || exit 1; exit $$rc)
 
 report: setup
 	$(PY) -m sph.cli report
