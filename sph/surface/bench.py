@@ -3,7 +3,8 @@
 Run ``python -m sph.surface.bench`` (prints one table).  Volumes are float32 n^3 fields, a sum
 of smooth Gaussian blobs times a gentle wave (separable, so cheap to build at 512^3), contoured
 at one iso level; all three codes produce a welded mesh with normals.  Times are medians over a
-few repeats after a warm-up (JIT compile excluded and reported separately).  Threads: Numba via
+repeats (>= 3) after one warm-up run each (JIT compile excluded and reported separately);
+``python -m sph.surface.bench --sizes 256 512 --particles 0`` for the volumes only.  Threads: Numba via
 ``numba.set_num_threads`` (workqueue layer, OMP_WAIT_POLICY=passive), VTK via vtkSMPTools with
 the STDThread backend (VTK_SMP_BACKEND_IN_USE must be set before vtk is imported; done here);
 scikit-image is single-threaded.  The particle benchmark meshes 1 M particles (a 100^3 lattice
@@ -39,19 +40,38 @@ def blob_field(n, seed=0):
     return f
 
 
-def _median_time(fn, repeats):
-    ts = []
+def _median_time(fn, repeats, warmup=1):
+    """Median wall time of ``repeats`` calls after ``warmup`` untimed calls; (seconds, last output)."""
     out = None
-    for _ in range(repeats):
+    for _ in range(warmup):
+        out = fn()
+    ts = []
+    for _ in range(max(1, repeats)):
         t0 = time.perf_counter()
         out = fn()
         ts.append(time.perf_counter() - t0)
     return statistics.median(ts), out
 
 
+def _vtk_threads(vtk, nt):
+    """Set the vtkSMPTools thread count; returns (backend, threads VTK reports)."""
+    smp = vtk.vtkSMPTools
+    if hasattr(smp, "SetBackend"):
+        smp.SetBackend("STDThread")
+    smp.Initialize(nt)
+    backend = smp.GetBackend() if hasattr(smp, "GetBackend") else "?"
+    est = smp.GetEstimatedNumberOfThreads() if hasattr(smp, "GetEstimatedNumberOfThreads") else -1
+    return backend, est
+
+
 def run_bench(sizes=(128, 256, 512), threads=(1, 2), iso=0.5, repeats=3, particles=1_000_000,
               skimage_max=512, verbose=True):
-    """Time this code, VTK flying edges and skimage; returns a dict of results (seconds)."""
+    """Time this code (1 and 2 threads), VTK flying edges (1 and 2 threads) and skimage.
+
+    Every timing is the median of ``repeats`` (>= 3) runs after one warm-up run.  Returns a dict:
+    ``volumes`` is a list of rows (seconds, triangles per second, ratios), plus the threading
+    layer, VTK's SMP backend and the load average before/after (the machine may be shared).
+    """
     import numba
     import pyvista as pv
     import vtk
@@ -59,41 +79,57 @@ def run_bench(sizes=(128, 256, 512), threads=(1, 2), iso=0.5, repeats=3, particl
 
     from .marching_cubes import marching_cubes
 
-    res = {"volumes": [], "particles": None, "numba_threads_max": numba.config.NUMBA_NUM_THREADS}
+    from numba.np.ufunc import parallel as _npar
+
+    if not getattr(_npar, "_is_initialized", True):   # numba was imported before this module set
+        numba.config.THREADING_LAYER = os.environ["NUMBA_THREADING_LAYER"]   # the env; not launched yet
+    repeats = max(3, int(repeats))
+    res = {"volumes": [], "particles": None, "numba_threads_max": numba.config.NUMBA_NUM_THREADS,
+           "repeats": repeats, "loadavg_before": os.getloadavg()}
     t0 = time.perf_counter()
     marching_cubes(blob_field(16), iso)
     res["jit_or_cache_load_s"] = time.perf_counter() - t0
+    res["numba_threading_layer"] = numba.threading_layer()
     say = print if verbose else (lambda *a, **k: None)
-    say("first call (JIT compile or cache load): %.2f s" % res["jit_or_cache_load_s"])
-    say("%-6s %-3s %12s %10s %10s %10s %10s %9s %9s %8s" % ("n^3", "thr", "triangles", "hp_s", "vtkFE_s",
-        "skimage_s", "hp_Mtri/s", "FE/hp", "sk/hp", "hp_nw_s"))
+    say("first call (JIT compile or cache load): %.2f s; numba layer %s; median of %d after 1 warm-up"
+        % (res["jit_or_cache_load_s"], res["numba_threading_layer"], repeats))
+    hdr = ("n^3", "thr", "triangles", "hp_s", "vtkFE_s", "skimage_s", "hp_Mtri/s", "FE_Mtri/s",
+           "sk_Mtri/s", "FE/hp", "sk/hp", "hp_soup_s")
+    say("%-5s %-3s %10s %9s %9s %9s %9s %9s %9s %7s %7s %9s" % hdr)
     for n in sizes:
         f = blob_field(n)
         img = pv.ImageData(dimensions=f.shape[::-1])        # C-order array = Fortran order of (z,y,x)
         img.point_data["v"] = f.ravel()
         sk_t = None
         if n <= skimage_max:
-            sk_t, sk_out = _median_time(lambda: sk_mc(f, iso), 1 if n >= 512 else repeats)
+            sk_t, _ = _median_time(lambda: sk_mc(f, iso), repeats)
         for nt in threads:
             if nt > numba.config.NUMBA_NUM_THREADS:
                 continue
             numba.set_num_threads(nt)
-            vtk.vtkSMPTools.Initialize(nt)
-            reps = max(1, repeats - 1) if n >= 512 else repeats
-            hp_t, (v, t, _) = _median_time(lambda: marching_cubes(f, iso), reps)
-            nw_t, _ = _median_time(lambda: marching_cubes(f, iso, weld=False), reps)
+            backend, vtk_nt = _vtk_threads(vtk, nt)
+            hp_t, (v, t, _) = _median_time(lambda: marching_cubes(f, iso), repeats)
+            nw_t, _ = _median_time(lambda: marching_cubes(f, iso, weld=False), repeats)
             fe_t, m = _median_time(lambda: img.contour([iso], scalars="v", method="flying_edges",
-                                                       compute_normals=True, compute_scalars=False), reps)
+                                                       compute_normals=True, compute_scalars=False), repeats)
             assert m.n_cells == len(t), (m.n_cells, len(t))
-            row = dict(n=n, threads=nt, triangles=int(len(t)), vertices=int(len(v)), hp_s=hp_t,
+            ntri = int(len(t))
+            row = dict(n=n, threads=nt, triangles=ntri, vertices=int(len(v)), hp_s=hp_t,
                        hp_soup_s=nw_t, vtk_flying_edges_s=fe_t, skimage_s=sk_t,
-                       hp_tri_per_s=len(t) / hp_t, vtk_tri_per_s=len(t) / fe_t,
-                       fe_over_hp=fe_t / hp_t, sk_over_hp=(sk_t / hp_t) if sk_t else None)
+                       hp_tri_per_s=ntri / hp_t, vtk_tri_per_s=ntri / fe_t,
+                       skimage_tri_per_s=(ntri / sk_t) if sk_t else None,
+                       fe_over_hp=fe_t / hp_t, sk_over_hp=(sk_t / hp_t) if sk_t else None,
+                       vtk_backend=backend, vtk_threads=vtk_nt)
             res["volumes"].append(row)
-            say("%-6d %-3d %12d %10.3f %10.3f %10s %10.1f %9.2f %9s %8.3f" % (
-                n, nt, len(t), hp_t, fe_t, "%.3f" % sk_t if sk_t else "-", len(t) / hp_t / 1e6,
-                fe_t / hp_t, "%.1f" % (sk_t / hp_t) if sk_t else "-", nw_t))
+            say("%-5d %-3d %10d %9.4f %9.4f %9s %9.1f %9.1f %9s %7.2f %7s %9.4f" % (
+                n, nt, ntri, hp_t, fe_t, "%.4f" % sk_t if sk_t else "-", ntri / hp_t / 1e6,
+                ntri / fe_t / 1e6, "%.1f" % (ntri / sk_t / 1e6) if sk_t else "-", fe_t / hp_t,
+                "%.1f" % (sk_t / hp_t) if sk_t else "-", nw_t))
         del img, f
+    res["vtk_backend"] = res["volumes"][-1]["vtk_backend"] if res["volumes"] else None
+    res["loadavg_after"] = os.getloadavg()
+    say("load average before/after: %s / %s (2-core machine; other jobs inflate 2-thread times)"
+        % tuple("%.2f" % x[0] for x in (res["loadavg_before"], res["loadavg_after"])))
     if particles:
         res["particles"] = bench_particles(particles, max(threads), verbose)
     return res
@@ -144,5 +180,17 @@ def bench_particles(n_particles=1_000_000, nthreads=2, verbose=True):
     return out
 
 
+def main(argv=None):
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m sph.surface.bench", description=__doc__.split("\n")[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[128, 256, 512])
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--repeats", type=int, default=3, help="timed runs per entry (>= 3), after 1 warm-up")
+    ap.add_argument("--particles", type=int, default=1_000_000, help="0 skips the particle benchmark")
+    a = ap.parse_args(argv)
+    return run_bench(sizes=tuple(a.sizes), threads=tuple(a.threads), repeats=a.repeats, particles=a.particles)
+
+
 if __name__ == "__main__":
-    run_bench()
+    main()

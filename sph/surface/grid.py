@@ -4,10 +4,12 @@ Before anything grid-sized is allocated, ``check_grid_bytes`` estimates the byte
 field, the classification arrays and the two HistoPyramids need and raises
 ``GridTooLargeError`` (a ``ValueError``) naming the grid size and the bytes.  The limit is
 ``max_bytes`` if given, else the environment variable ``SPH_SURFACE_MAX_BYTES``, else 80 % of
-``MemAvailable`` in /proc/meminfo (8 GiB if that cannot be read).
+``MemAvailable`` in /proc/meminfo (8 GiB if that cannot be read).  ``alloc`` is the
+huge-page-backed ``np.empty`` used for the extractor's large write-once arrays.
 Hand-written rather than VTK because the HistoPyramid pipeline (Dyken et al. 2008) is the point
 of this package.
 """
+import mmap
 import os
 
 import numpy as np
@@ -58,3 +60,29 @@ def check_grid_bytes(shape, field_itemsize=4, include_field=True, max_bytes=None
             "surface grid of %s nodes (%.3g nodes) needs about %d bytes (%.3g GiB), %s; "
             "use a larger spacing" % (dims, n, need, need / 2**30, why))
     return need
+
+
+HUGE_MIN_BYTES = 1 << 20
+_HUGE = 1 << 21
+
+
+def alloc(shape, dtype):
+    """``np.empty`` backed by transparent huge pages (``MADV_HUGEPAGE``) for arrays >= 1 MiB.
+
+    The surface kernels write their outputs and the sign words once, so first-touch page faults
+    are a large part of their cost (several us per 4 KiB page on small VMs); 2 MiB pages remove
+    most of them.  The mapping is padded so that the array starts on a 2 MiB boundary (THP
+    needs aligned extents).  Falls back to ``np.empty`` where ``madvise`` is unavailable.
+    """
+    dtype = np.dtype(dtype)
+    n = int(np.prod(shape)) * dtype.itemsize
+    if n < HUGE_MIN_BYTES or not hasattr(mmap, "MADV_HUGEPAGE"):
+        return np.empty(shape, dtype=dtype)
+    try:
+        m = mmap.mmap(-1, n + _HUGE, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
+        m.madvise(mmap.MADV_HUGEPAGE)
+    except (OSError, ValueError, AttributeError):
+        return np.empty(shape, dtype=dtype)
+    raw = np.frombuffer(m, dtype=np.uint8)
+    start = (-raw.ctypes.data) % _HUGE
+    return raw[start:start + n].view(dtype).reshape(shape)

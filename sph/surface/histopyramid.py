@@ -20,10 +20,18 @@ HistoPyramids", Computer Graphics Forum 27(8):2028-2039, 2008 (and MPI-I-2007-4-
 * **Rank** (used for welding): the number of outputs before base element e is the sum, over
   levels, of the counts of the siblings that precede e's ancestor (bottom-up walk).
 
+The generic ``HistoPyramid`` (2x2x2 fan-out over a dense uint8 base) serves marching squares and
+the tests; 3D marching cubes uses the row pyramids at the end of this module (fan-out 64 and
+a full row at the bottom, quadtree above, prefix-sum compaction per row).
+
 Hand-written rather than VTK: this data structure is the point of the package.
 """
 import numpy as np
 from numba import njit, prange
+
+from ._bits import ctz
+from .classify import U0, U1, cell_case, lowmask, shifted
+from .grid import alloc
 
 #: child order (da, db, dc), c fastest
 CHILD = np.array([[0, 0, 0], [0, 0, 1], [0, 1, 0], [0, 1, 1],
@@ -240,4 +248,176 @@ def locate_all(total, base, lut, flat, off, shapes, L):
         out[k, 1] = node[0, 1]
         out[k, 2] = node[0, 2]
         out[k, 3] = loc
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Row HistoPyramids for the packed 3D path (``marching_cubes``)
+#
+# Same reduction / traversal / rank scheme, with a larger fan-out at the bottom (HP5-like: fewer,
+# wider levels, less memory traffic).  Triangle pyramid over a cell grid (n0, n1, n2):
+#   level 0  per-cell triangle count TRI_COUNT[case]; the case is read from the packed node
+#            signs (8 bit tests), so the base is never written out as a dense array;
+#   level 1  uint16 (n0, n1, nw): sums of 64 consecutive cells of a row (one sign word);
+#   level 2  int32 (n0, n1): sums of the nw words of a cell row;
+#   level 3+ quadtree over (i, j): element (a, b) is the sum of children (2a+da, 2b+db), db fastest,
+#            logically padded like the 3D pyramid, up to the single total.
+# Vertex (edge) pyramid over the node grid: level 0 = crossing-edge bits, level 1 = counts per
+# (node row, axis) (nx, ny, 3), level 2 = per node row, level 3+ the same quadtree.
+# The exclusive prefix of every level-2 element (down-sweep of the quadtree, ``QuadPyramid.prefix``)
+# is the stream-compaction form of the traversal: the outputs of row (i, j) are exactly
+# [pre[i, j], pre[i, j] + rows[i, j]) in pyramid order, so a thread can emit a whole row with a
+# running offset.  ``tri_descend`` is the textbook per-output top-down walk over the same levels.
+# ---------------------------------------------------------------------------------------------
+
+def quad_shapes(shape2):
+    """Shapes of the quadtree levels over a 2D array of ``shape2`` (last one (1, 1))."""
+    shapes = [tuple(int(s) for s in shape2)]
+    while max(shapes[-1]) > 1:
+        shapes.append(tuple((s + 1) // 2 for s in shapes[-1]))
+    return np.array(shapes, dtype=np.int64)
+
+
+@njit(cache=True)
+def _quad_build(rows, flat, off, shapes):
+    L = shapes.shape[0] - 1
+    n0, n1 = shapes[0, 0], shapes[0, 1]
+    for a in range(n0):            # level 0 copied (int64) so every level reads the same way
+        for b in range(n1):
+            flat[a * n1 + b] = rows[a, b]
+    for lev in range(1, L + 1):
+        q0, q1 = shapes[lev, 0], shapes[lev, 1]
+        s0, s1 = shapes[lev - 1, 0], shapes[lev - 1, 1]
+        for a in range(q0):
+            for b in range(q1):
+                s = 0
+                for da in range(2):
+                    for db in range(2):
+                        x, y = 2 * a + da, 2 * b + db
+                        if x < s0 and y < s1:
+                            s += flat[off[lev - 1] + x * s1 + y]
+                flat[off[lev] + a * q1 + b] = s
+
+
+@njit(cache=True)
+def _quad_prefix(flat, off, shapes, pre):
+    """Exclusive prefix (quadtree order) of every element of every level (down-sweep)."""
+    L = shapes.shape[0] - 1
+    pre[off[L]] = 0
+    for lev in range(L, 0, -1):
+        q0, q1 = shapes[lev, 0], shapes[lev, 1]
+        s0, s1 = shapes[lev - 1, 0], shapes[lev - 1, 1]
+        for a in range(q0):
+            for b in range(q1):
+                r = pre[off[lev] + a * q1 + b]
+                for da in range(2):
+                    for db in range(2):
+                        x, y = 2 * a + da, 2 * b + db
+                        if x < s0 and y < s1:
+                            e = off[lev - 1] + x * s1 + y
+                            pre[e] = r
+                            r += flat[e]
+
+
+@njit(cache=True)
+def quad_descend(key, flat, off, shapes):
+    """Top-down walk of the quadtree to output ``key``: (a, b, local key) at level 0."""
+    L = shapes.shape[0] - 1
+    key = np.int64(key)
+    a = 0
+    b = 0
+    for lev in range(L, 0, -1):
+        s0, s1 = shapes[lev - 1, 0], shapes[lev - 1, 1]
+        pa, pb = 2 * a, 2 * b
+        for ch in range(4):
+            x, y = pa + (ch >> 1), pb + (ch & 1)
+            cnt = flat[off[lev - 1] + x * s1 + y] if (x < s0 and y < s1) else 0
+            if key < cnt:
+                break
+            key -= cnt
+        a, b = x, y
+    return a, b, key
+
+
+class QuadPyramid:
+    """Quadtree levels of sums over a 2D count array ``rows`` (levels >= 2 of the row pyramids).
+
+    ``flat`` holds all levels (int64, level 0 = ``rows``), ``off`` their starts, ``total`` the top.
+    """
+
+    def __init__(self, rows):
+        self.shapes = quad_shapes(rows.shape)
+        sizes = np.prod(self.shapes, axis=1)
+        self.off = np.zeros(len(sizes) + 1, dtype=np.int64)
+        self.off[1:] = np.cumsum(sizes)
+        self.flat = alloc(int(self.off[-1]), np.int64)
+        _quad_build(rows, self.flat, self.off, self.shapes)
+        self.total = int(self.flat[self.off[len(sizes) - 1]])
+
+    def prefix(self):
+        """Exclusive prefix of each level-0 element in pyramid order (int64, shape of rows)."""
+        pre = alloc(self.flat.shape, np.int64)
+        _quad_prefix(self.flat, self.off, self.shapes, pre)
+        return pre[:self.off[1]].reshape(tuple(self.shapes[0]))
+
+
+class RowPyramids:
+    """Triangle and vertex HistoPyramids of a packed classification (see comment above).
+
+    ``bits`` (nx, ny, nw + 1) uint64 node signs (last word 0), ``nz`` nodes per row; ``wcnt``/``rows`` levels 1/2
+    of the triangle pyramid, ``ecnt``/``erows`` levels 1/2 of the edge pyramid; ``tri``/``edg`` the quadtrees;
+    ``ntri``/``nvert`` the exact output sizes.
+    """
+
+    def __init__(self, bits, nz, wcnt, rows, ecnt, erows):
+        self.bits, self.nz, self.wcnt, self.rows, self.ecnt, self.erows = bits, nz, wcnt, rows, ecnt, erows
+        self.tri = QuadPyramid(rows)
+        self.ntri = self.tri.total
+        self.edg = QuadPyramid(erows)
+        self.nvert = self.edg.total
+
+    def tri_args(self):
+        """(bits, nz, wcnt, flat, off, shapes) for ``tri_descend``/``locate_triangles``."""
+        return self.bits, self.nz, self.wcnt, self.tri.flat, self.tri.off, self.tri.shapes
+
+
+@njit(cache=True)
+def tri_descend(key, bits, nz, wcnt, flat, off, shapes, tri_count):
+    """Top-down walk to triangle ``key``: quadtree -> cell row -> 64-cell word -> cell.
+
+    Returns (i, j, k, local triangle index inside cell (i, j, k)).
+    """
+    i, j, key = quad_descend(np.int64(key), flat, off, shapes)
+    key = np.int64(key)
+    w = 0
+    for w in range(wcnt.shape[2]):
+        c = np.int64(wcnt[i, j, w])
+        if key < c:
+            break
+        key -= c
+    r0, r1, r2, r3 = bits[i, j, w], bits[i + 1, j, w], bits[i + 1, j + 1, w], bits[i, j + 1, w]
+    h0, h1 = shifted(bits, i, j, w), shifted(bits, i + 1, j, w)
+    h2, h3 = shifted(bits, i + 1, j + 1, w), shifted(bits, i, j + 1, w)
+    act = (r0 | r1 | r2 | r3 | h0 | h1 | h2 | h3) & ~(r0 & r1 & r2 & r3 & h0 & h1 & h2 & h3) \
+        & lowmask(nz - 1 - 64 * w)
+    while act != U0:
+        t = ctz(act)
+        c = np.int64(tri_count[cell_case(r0, r1, r2, r3, h0, h1, h2, h3, t)])
+        if key < c:
+            return i, j, 64 * w + np.int64(t), key
+        key -= c
+        act &= act - U1
+    return -1, -1, -1, -1
+
+
+@njit(parallel=True, cache=True)
+def locate_triangles(total, bits, nz, wcnt, flat, off, shapes, tri_count):
+    """Independent top-down walk for every triangle (textbook traversal; tests): (n, 4) int64."""
+    out = np.empty((total, 4), dtype=np.int64)
+    for q in prange(total):
+        i, j, k, loc = tri_descend(q, bits, nz, wcnt, flat, off, shapes, tri_count)
+        out[q, 0] = i
+        out[q, 1] = j
+        out[q, 2] = k
+        out[q, 3] = loc
     return out

@@ -1,0 +1,144 @@
+"""Particles -> field -> mesh: resting block volume, 2D lines, PolyData output, CLI."""
+import os
+
+import numpy as np
+import pytest
+import pyvista as pv
+
+from sph.surface import check_mesh, check_polyline, surface_from_particles
+from sph.surface.cli import main_surface
+
+
+def block(n=(20, 16, 12), dx=0.01):
+    axes = [(np.arange(k) + 0.5) * dx for k in n]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(n))
+
+
+def _mesh_arrays(mesh):
+    return np.asarray(mesh.points), mesh.regular_faces
+
+
+def test_resting_block_volume_colour():
+    # colour field, poly6 support 2 dx, spacing 0.5 dx, iso 0.5 (the defaults)
+    dx = 0.01
+    pts = block(dx=dx)
+    mesh = surface_from_particles(pts, dx)
+    c = check_mesh(*_mesh_arrays(mesh))
+    assert c["closed"] and c["manifold"] and c["euler"] == 2
+    assert c["volume"] == pytest.approx(len(pts) * dx ** 3, rel=0.03)
+    assert "Normals" in mesh.point_data
+
+
+def test_resting_block_count_method_closed():
+    dx = 0.01
+    mesh = surface_from_particles(block(dx=dx), dx, method="count")   # spacing 2 dx, iso 0.5
+    c = check_mesh(*_mesh_arrays(mesh))
+    assert c["closed"] and c["euler"] == 2
+    assert c["volume"] == pytest.approx(20 * 16 * 12 * dx ** 3, rel=0.10)
+
+
+def test_radius_and_soup_options():
+    dx = 0.02
+    pts = block((8, 8, 8), dx)
+    a = surface_from_particles(pts, dx / 2, is_radius=True)
+    b = surface_from_particles(pts, dx, weld=False)
+    assert a.n_cells == b.n_cells and b.n_points == 3 * b.n_cells
+
+
+def test_2d_free_surface_line():
+    dx = 0.01
+    pts = block((30, 20), dx)
+    line = surface_from_particles(pts, dx)
+    assert line.n_lines > 0 and line.n_cells == line.n_lines
+    c = check_polyline(np.asarray(line.points)[:, :2], line.lines.reshape(-1, 3)[:, 1:])
+    assert c["closed"]
+    assert c["area"] == pytest.approx(30 * 20 * dx * dx, rel=0.03)
+    pts3 = np.c_[pts, np.full(len(pts), 0.25)]      # 2D case stored with a constant z
+    line3 = surface_from_particles(pts3, dx)
+    assert np.allclose(np.asarray(line3.points)[:, 2], 0.25) and line3.n_lines == line.n_lines
+
+
+def test_vtp_written_and_read(tmp_path):
+    mesh = surface_from_particles(block((6, 6, 6), 0.1), 0.1)
+    p = tmp_path / "s.vtp"
+    mesh.save(str(p))
+    back = pv.read(str(p))
+    assert back.n_cells == mesh.n_cells and back.n_points == mesh.n_points
+
+
+# ---- CLI ----------------------------------------------------------------------------------------
+@pytest.fixture()
+def particles_vtp(tmp_path):
+    p = tmp_path / "particles.vtp"
+    pv.PolyData(block((10, 8, 6), 0.01)).save(str(p))
+    return p
+
+
+@pytest.mark.parametrize("ext", [".vtp", ".vtu", ".vtk"])
+def test_cli_good_input(tmp_path, ext, capsys):
+    pts = block((10, 8, 6), 0.01)
+    src = tmp_path / ("p" + ext)
+    data = pv.PolyData(pts)
+    (data.cast_to_unstructured_grid() if ext == ".vtu" else data).save(str(src))
+    out = tmp_path / "surface.vtp"
+    args = [str(src), "--out", str(out)] + (["--dx", "0.01"] if ext != ".vtk" else [])
+    assert main_surface(args) == 0
+    mesh = pv.read(str(out))
+    assert mesh.n_cells > 0
+    c = check_mesh(np.asarray(mesh.points), mesh.regular_faces)
+    # a 10x8x6 block is mostly edges and corners (rounded by the kernel): 10 % band here
+    assert c["closed"] and c["volume"] == pytest.approx(480 * 1e-6, rel=0.10)
+    assert [f for f in os.listdir(tmp_path) if f.startswith(".surface-")] == []
+
+
+def test_cli_count_method_and_radius(tmp_path, particles_vtp):
+    out = tmp_path / "s.vtp"
+    assert main_surface([str(particles_vtp), "--out", str(out), "--radius", "0.005", "--method", "count",
+                         "--spacing", "0.02", "--iso", "0.4"]) == 0
+    assert pv.read(str(out)).n_cells > 0
+
+
+def _bad(tmp_path, args, capsys, expect):
+    rc = main_surface(args)
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert expect in err, err
+    assert not any(n.endswith(".vtp") and n.startswith(("out", ".surface-")) for n in os.listdir(tmp_path))
+
+
+def test_cli_missing_file(tmp_path, capsys):
+    _bad(tmp_path, [str(tmp_path / "nope.vtp"), "--out", str(tmp_path / "out.vtp")], capsys, "not found")
+
+
+def test_cli_no_points(tmp_path, capsys):
+    p = tmp_path / "empty.vtp"
+    pv.PolyData().save(str(p))
+    _bad(tmp_path, [str(p), "--out", str(tmp_path / "out.vtp")], capsys, "no points")
+
+
+def test_cli_negative_spacing(tmp_path, particles_vtp, capsys):
+    _bad(tmp_path, [str(particles_vtp), "--out", str(tmp_path / "out.vtp"), "--spacing", "-0.1"], capsys,
+         "--spacing must be a positive")
+
+
+def test_cli_missing_output_dir(tmp_path, particles_vtp, capsys):
+    _bad(tmp_path, [str(particles_vtp), "--out", str(tmp_path / "nodir" / "out.vtp")], capsys,
+         "output directory does not exist")
+    assert not (tmp_path / "nodir").exists()
+
+
+def test_cli_unreadable_file(tmp_path, capsys):
+    p = tmp_path / "garbage.vtp"
+    p.write_text("this is not VTK")
+    _bad(tmp_path, [str(p), "--out", str(tmp_path / "out.vtp")], capsys, "cannot read")
+
+
+def test_cli_too_large_grid(tmp_path, capsys):
+    p = tmp_path / "far.vtp"
+    pv.PolyData(np.array([[0.0, 0, 0], [100.0, 100, 100]])).save(str(p))
+    _bad(tmp_path, [str(p), "--out", str(tmp_path / "out.vtp"), "--dx", "1e-4"], capsys, "bytes")
+
+
+def test_cli_bad_option(tmp_path, particles_vtp, capsys):
+    _bad(tmp_path, [str(particles_vtp), "--out", str(tmp_path / "out.vtp"), "--method", "magic"], capsys,
+         "invalid choice")
