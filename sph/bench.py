@@ -191,7 +191,8 @@ def run_bench(n_fluid=(50_000, 100_000), threads=(1, 2), blocks=5, steps=5, comp
     res = {"machine": {"python": sys.version.split()[0], "numba": numba.__version__, "numpy": np.__version__,
                        "cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
                        "numba_threads_max": max_threads, "threading_layer": os.environ.get("NUMBA_THREADING_LAYER"),
-                       "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY")},
+                       "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY"),
+                       "loadavg_at_start": os.getloadavg()},
            "method": {"blocks": blocks, "steps_per_block": steps, "statistic": "median over blocks",
                       "rate_unit": "fluid particle-steps per second of Simulation.step()"},
            "cases": [], "terms": None, "compile": None}
@@ -212,6 +213,7 @@ def run_bench(n_fluid=(50_000, 100_000), threads=(1, 2), blocks=5, steps=5, comp
                     prof = _stage_profile(sim, th, steps)
                     case["threads"][str(th)] = {
                         "step_s": med, "step_s_blocks": per, "rate": nf / med,
+                        "step_s_best": min(per), "rate_best_block": nf / min(per),
                         "ns_per_pair_step": med / npair * 1e9,
                         "ns_per_pair_interactions": prof["interactions"] / npair * 1e9,
                         "stages_s": prof}
@@ -236,6 +238,7 @@ def run_bench(n_fluid=(50_000, 100_000), threads=(1, 2), blocks=5, steps=5, comp
         numba.set_num_threads(old_threads)
     if compile:
         res["compile"] = compile_times()
+    res["machine"]["loadavg_at_end"] = os.getloadavg()
     return res
 
 
@@ -263,6 +266,9 @@ def format_table(res):
         for k, v in res["compile"].items():
             lines.append(f"compile {k}: {v['compile_and_first_step_s']:.2f} s to the first step "
                          f"(import {v['import_s']:.2f} s, process {v['process_s']:.2f} s)")
+    m = res["machine"]
+    lines.append(f"load average (1 min) at start {m['loadavg_at_start'][0]:.2f}, at end "
+                 f"{m.get('loadavg_at_end', (float('nan'),))[0]:.2f} on {m['cores']} cores (other processes share them)")
     return "\n".join(lines)
 
 

@@ -224,28 +224,47 @@ class Simulation:
                                  f"(ids {P.ids[bad][:5].tolist()})")
 
     # ---- one evaluation of the right-hand side --------------------------------------------------
+    _PERMUTED = ("pos", "vel", "vel_prev", "rho", "rho_prev", "mass", "tag", "fl", "ids")
+
+    def _state(self):
+        P = self.P
+        return [getattr(P, k) if hasattr(P, k) else getattr(self, k) for k in self._PERMUTED]
+
+    def _buffers(self):
+        """Work arrays of sort() and evaluate(), allocated once (again if the particle arrays change shape,
+        e.g. a restored checkpoint): the spare half of the double-buffered state, the cell arrays and the
+        per-particle scratch of the pair loops."""
+        b = getattr(self, "_buf", None)
+        state = self._state()
+        if b is not None and all(s.shape == t.shape and s.dtype == t.dtype and s is not t
+                                 for s, t in zip(state, b["spare"])):
+            return b
+        n, nc = self.P.n, self.grid.n_cells
+        b = {"spare": [np.empty_like(a) for a in state], "cid": np.empty(n, dtype=np.int64),
+             "order": np.empty(n, dtype=np.int64), "start": np.zeros(nc + 1, dtype=np.int64),
+             "fstart": np.zeros(nc + 1, dtype=np.int64), "fill": np.zeros(nc + 1, dtype=np.int64),
+             "prr": np.zeros(n), "irho": np.zeros(n), "wsurf": np.zeros(n)}
+        self._buf = b
+        return b
+
     def sort(self):
+        """Reorder the particles by cell (stable counting sort) into the spare buffers, then swap them in.
+
+        Only the state is permuted: p, acc, drho, nhat, nmag, shift are outputs that evaluate() rewrites
+        for every particle. Arrays taken from P before a sort are reused by the sort after the next one;
+        copy them to keep them."""
         P, G = self.P, self.grid
-        cid = nb.cell_ids(P.pos, G.lo, G.cell, G.ncell)
-        order, self.start = nb.counting_sort(cid, G.n_cells)
-        for name in ("pos", "vel"):
-            a = getattr(P, name)
-            out = np.empty_like(a)
-            nb.gather_rows(a, order, out)
-            setattr(P, name, out)
-        for name in ("acc", "vel_prev"):
-            out = np.empty_like(getattr(self, name))
-            nb.gather_rows(getattr(self, name), order, out)
-            setattr(self, name, out)
-        for name in ("rho", "p", "mass", "tag", "fl", "ids"):
-            a = getattr(P, name)
-            out = np.empty_like(a)
-            nb.gather(a, order, out)
-            setattr(P, name, out)
-        for name in ("drho", "rho_prev"):
-            out = np.empty_like(getattr(self, name))
-            nb.gather(getattr(self, name), order, out)
-            setattr(self, name, out)
+        b = self._buffers()
+        nb.cell_ids_into(P.pos, G.lo, G.cell, G.ncell, b["cid"])
+        most = nb.counting_sort_into(b["cid"], P.fl, b["start"], b["fstart"], b["fill"], b["order"])
+        self.cap = max(1, (27 if self.dim == 3 else 9) * most)
+        state = self._state()
+        nb.permute_state(b["order"], *state, *b["spare"])
+        for k, a in zip(self._PERMUTED, b["spare"]):
+            setattr(P if hasattr(P, k) else self, k, a)
+        b["spare"] = state
+        self.start = b["start"]
+        self.fstart = b["fstart"]
 
     def evaluate(self, timings=None):
         """Sort by cell, then density (summation), EOS, walls, normals, forces: fills acc, drho.
@@ -260,27 +279,32 @@ class Simulation:
             t1 = clock()
             timings["sort"] = timings.get("sort", 0.0) + t1 - t0
             t0 = t1
-        args = (self.start, G.lo, G.cell, G.ncell, prm)
+        b = self._buf
+        prr, irho, wsurf = b["prr"], b["irho"], b["wsurf"]
+        cells = (self.start, G.lo, G.cell, G.ncell)
         if not self.continuity:
-            m.density_summation(P.pos, P.mass, P.fl, P.rho, *args)
-        m.equation_of_state(P.rho, P.fl, P.p, prm)
+            m.density_summation(P.pos, P.mass, P.fl, P.rho, P.p, prr, irho, *cells, self.cap, prm)
+        else:
+            m.equation_of_state(P.rho, P.fl, P.p, prr, irho, prm)
         if clock:
             t1 = clock()
             timings["density_eos"] = timings.get("density_eos", 0.0) + t1 - t0
             t0 = t1
-        m.wall_extrapolation(P.pos, P.vel, P.rho, P.p, P.fl, *args)
+        m.wall_extrapolation(P.pos, P.vel, P.rho, P.p, prr, irho, P.fl, self.start, self.fstart, G.lo, G.cell,
+                             G.ncell, prm)
         if clock:
             t1 = clock()
             timings["walls"] = timings.get("walls", 0.0) + t1 - t0
             t0 = t1
         if self.has_st or self.has_shift:
-            m.colour_normals(P.pos, P.mass, P.rho, P.fl, *args, self.nhat, self.nmag, self.shift)
+            m.colour_normals(P.pos, P.mass, P.rho, irho, P.fl, *cells, self.cap, prm, self.nhat, self.nmag,
+                             wsurf, self.shift)
         if clock:
             t1 = clock()
             timings["normals"] = timings.get("normals", 0.0) + t1 - t0
             t0 = t1
-        m.interactions(P.pos, P.vel, P.rho, P.p, P.mass, P.fl, self.nhat, self.nmag, *args,
-                       self.acc, self.drho)
+        m.interactions(P.pos, P.vel, P.rho, prr, irho, P.mass, P.fl, self.nhat, self.nmag, wsurf, *cells,
+                       self.cap, prm, self.acc, self.drho)
         if clock:
             timings["interactions"] = timings.get("interactions", 0.0) + clock() - t0
 
@@ -316,7 +340,8 @@ class Simulation:
                            f"{nu['max_density_error']:g} at step {self.steps}, t = {self.t:.6g} s "
                            f"(particle id {P.ids[i]})", quantity="density_error",
                            value=float(s["density_error"]), ids=[int(P.ids[i])], **where)
-        if self.dt0 is not None and self.dt < nu["dt_collapse"] * self.dt0:
+        # a step shortened to land on an output time is not a collapse
+        if self.dt0 is not None and self.dt_limit != "output" and self.dt < nu["dt_collapse"] * self.dt0:
             raise Unstable(f"time step collapsed: dt = {self.dt:.3g} s < {nu['dt_collapse']:g} x initial "
                            f"dt {self.dt0:.3g} s at step {self.steps}, t = {self.t:.6g} s "
                            f"(limit: {self.dt_limit})", quantity="dt_collapse", value=self.dt, ids=[], **where)
@@ -363,8 +388,7 @@ class Simulation:
         self.t += dt
         self.steps += 1
         self.update_stats()
-        if self.dt_limit != "output":
-            self.check()
+        self.check()  # also on output steps: a bad state must not be written as an output / last good
 
     def diagnostics_row(self):
         s = self.stats

@@ -84,6 +84,70 @@ def counting_sort(cid, n_cells):
 
 
 @njit(cache=True, parallel=True)
+def cell_ids_into(pos, lo, cell, ncell, out):
+    """cell_ids into a preallocated array."""
+    dim, n = pos.shape
+    for i in prange(n):
+        c = 0
+        stride = 1
+        for k in range(dim):
+            ck = int((pos[k, i] - lo[k]) / cell[k])
+            if ck < 0:
+                ck = 0
+            elif ck >= ncell[k]:
+                ck = ncell[k] - 1
+            c += ck * stride
+            stride *= ncell[k]
+        out[i] = c
+
+
+@njit(cache=True)
+def counting_sort_into(cid, fl, start, fstart, fill, order):
+    """counting_sort into preallocated arrays (start, fstart, fill: n_cells + 1), also the prefix count of
+    fluid particles per cell (fstart: fluid particles in cells [k0, k1) = fstart[k1] - fstart[k0]).
+    Returns the largest number of particles in one cell."""
+    n = cid.shape[0]
+    n_cells = start.shape[0] - 1
+    start[:] = 0
+    fstart[:] = 0
+    for i in range(n):
+        c = cid[i] + 1
+        start[c] += 1
+        if fl[i] > 0.0:
+            fstart[c] += 1
+    most = 0
+    for c in range(n_cells):
+        most = max(most, start[c + 1])
+        start[c + 1] += start[c]
+        fstart[c + 1] += fstart[c]
+    fill[:] = start
+    for i in range(n):
+        c = cid[i]
+        order[fill[c]] = i
+        fill[c] += 1
+    return most
+
+
+@njit(cache=True, parallel=True)
+def permute_state(order, pos, vel, vel_prev, rho, rho_prev, mass, tag, fl, ids,
+                  pos2, vel2, vel_prev2, rho2, rho_prev2, mass2, tag2, fl2, ids2):
+    """x2[..., i] = x[..., order[i]] for the particle state, in one pass."""
+    dim, n = pos.shape
+    for i in prange(n):
+        o = order[i]
+        for k in range(dim):
+            pos2[k, i] = pos[k, o]
+            vel2[k, i] = vel[k, o]
+            vel_prev2[k, i] = vel_prev[k, o]
+        rho2[i] = rho[o]
+        rho_prev2[i] = rho_prev[o]
+        mass2[i] = mass[o]
+        tag2[i] = tag[o]
+        fl2[i] = fl[o]
+        ids2[i] = ids[o]
+
+
+@njit(cache=True, parallel=True)
 def gather_rows(a, order, out):
     """out[:, i] = a[:, order[i]] for a 2D (components, N) array."""
     m, n = a.shape

@@ -52,10 +52,23 @@ SW, SG, SL = 2.228169203286535, 2.228169203286535, 2.228169203286535
 MUELLER, MORRIS = 1, 2
 CSF, CMUELLER = 1, 2
 NB = 27 if DIM == 3 else 9
+NROW = 9 if DIM == 3 else 3   # neighbour rows of cells (y, z offsets)
+NSX = 3 if PX else 1           # runs of cells per row: 1 (cx-1..cx+1 adjacent) unless x wraps
+NCHUNK = 256                   # pair loops run prange over this many blocks of particles (one scratch buffer each)
+ALL, OTHERS, FLUID_J = 0, 1, 2  # which j a neighbour search keeps (besides |r_ij| < H)
+# Wendland C2 gradient: f'(q)/r = -20 (1 - q)^3 / H, no division by r (other kernels: G_DF(q) / r)
+from sph.kernels import wendland_c2_df as _wendland_c2_df  # noqa: E402
+GRAD_WENDLAND = G_DF is _wendland_c2_df
+# Floating-point licence of the pair loops: reassociation (vectorised sums over neighbours), contraction
+# (FMA), reciprocals, signed zeros. Not nnan/ninf/afn: NaN and inf still propagate to the guard rails.
+# The sums differ from strict left-to-right order by ~1e-16 relative per term
+# (tests/test_performance_invariants.py: within 1e-12 of the pre-optimisation results).
+PAIR_MATH = {"reassoc", "contract", "arcp", "nsz"}
 # indices into the parameter vector `prm` (see sph.scheme.PARAMS)
 I_H, I_h, I_RHO0, I_C0, I_GAMMA, I_PB, I_NU, I_ALPHA, I_DELTA, I_SIGMA, I_THR = range(11)
 I_G, I_F, I_L = 11, 14, 17
 I_DX, I_SHIFT, I_SHIFT_FS = 20, 21, 22
+
 
 
 @njit(inline="always")
@@ -63,6 +76,10 @@ def _pressure(rho, prm):
     rho0, c0, gamma, pb = prm[I_RHO0], prm[I_C0], prm[I_GAMMA], prm[I_PB]
     if EOS == 0:
         B = rho0 * c0 * c0 / gamma
+        if gamma == 7.0:
+            # (1 + e)^7 - 1 expanded: no pow, and no cancellation (pow(x, 7) - 1 loses ~1e-16 B)
+            e = rho / rho0 - 1.0
+            return B * (e * (7.0 + e * (21.0 + e * (35.0 + e * (35.0 + e * (21.0 + e * (7.0 + e))))))) + pb
         return B * ((rho / rho0) ** gamma - 1.0) + pb
     return c0 * c0 * (rho - rho0) + pb
 
@@ -80,6 +97,20 @@ def _density(p, prm):
 
 
 @njit(inline="always")
+def _pow1m(x, a, c2, c3, c4, c5, c6):
+    """(1 + x)^a - 1 for |x| < SERIES_X by its binomial series to x^6 (truncation < 1e-19 relative;
+    more accurate than pow(1 + x, a) - 1, which loses ~1e-16 absolute), else 0: the pair loop adds
+    pow for those pairs in a second pass (a pow call in the loop would keep it from vectorising).
+    Hydrostatic corrections over one support have x = rho0 g r / B ~ 1e-4; c_k = (a - k + 1) / k."""
+    if abs(x) < SERIES_X:
+        return a * x * (1.0 + c2 * x * (1.0 + c3 * x * (1.0 + c4 * x * (1.0 + c5 * x * (1.0 + c6 * x)))))
+    return 0.0
+
+
+SERIES_X = 1e-3
+
+
+@njit(inline="always")
 def _surface_weight(nmag, thr):
     """0 below |n| = thr, 1 above 2 thr, linear between: surface terms switch on smoothly, so a particle
     whose neighbourhood opens does not get a sudden force (a threshold step pumps energy into the drop)."""
@@ -88,68 +119,155 @@ def _surface_weight(nmag, thr):
 
 
 @njit(inline="always")
-def _cell_range(pos, i, c, start, lo, cell, ncell):
-    """Start and end of the c-th neighbour cell (0 <= c < NB) of particle i; empty if outside."""
-    ox = c % 3 - 1
-    oy = (c // 3) % 3 - 1
-    cx = wrap_cell(min(max(int((pos[0, i] - lo[0]) / cell[0]), 0), ncell[0] - 1) + ox, ncell[0], PX)
-    cy = wrap_cell(min(max(int((pos[1, i] - lo[1]) / cell[1]), 0), ncell[1] - 1) + oy, ncell[1], PY)
+def _home(pos, i, lo, cell, ncell):
+    """Cell coordinates of particle i (clamped to the grid, as in sph.neighbours.cell_ids)."""
+    cx = min(max(int((pos[0, i] - lo[0]) / cell[0]), 0), ncell[0] - 1)
+    cy = min(max(int((pos[1, i] - lo[1]) / cell[1]), 0), ncell[1] - 1)
     cz = 0
     if DIM == 3:
-        oz = c // 9 - 1
-        cz = wrap_cell(min(max(int((pos[2, i] - lo[2]) / cell[2]), 0), ncell[2] - 1) + oz, ncell[2], PZ)
-    if cx < 0 or cy < 0 or cz < 0:
-        return 0, 0
-    k = cx + ncell[0] * (cy + ncell[1] * cz)
-    return start[k], start[k + 1]
+        cz = min(max(int((pos[2, i] - lo[2]) / cell[2]), 0), ncell[2] - 1)
+    return cx, cy, cz
 
 
 @njit(inline="always")
-def _sep(pos, i, j, prm):
+def _run(row, sx, cx, cy, cz, ncell):
+    """Cells [k0, k1) of the sx-th run of neighbour row `row` (y offset row % 3 - 1, z offset row // 3 - 1)
+    of the cell (cx, cy, cz). Cells are numbered x fastest, so cx-1..cx+1 of a row are adjacent and one
+    run, unless the row wraps periodically in x: then 3 runs of one cell (ox = -1, 0, 1). The runs visit
+    the cells in the order of the 3^d loop ox, oy, oz (x fastest), so sums keep their order."""
+    y = wrap_cell(cy + row % 3 - 1, ncell[1], PY)
+    z = 0
+    if DIM == 3:
+        z = wrap_cell(cz + row // 3 - 1, ncell[2], PZ)
+    if y < 0 or z < 0:
+        return 0, 0
+    nx = ncell[0]
+    base = nx * (y + ncell[1] * z)
+    if not PX or (cx >= 1 and cx <= nx - 2):
+        if sx > 0:
+            return 0, 0
+        return base + max(cx - 1, 0), base + min(cx + 1, nx - 1) + 1
+    x = wrap_cell(cx + sx - 1, nx, PX)
+    return base + x, base + x + 1
+
+
+@njit(inline="always")
+def _hits(pos, fl, i, which, buf, start, lo, cell, ncell, L, H2):
+    """Neighbours j of particle i with |r_ij| < H into buf, in cell order; returns their number.
+    which: ALL (j = i too), OTHERS (j != i) or FLUID_J (fluid j). Branch-free: every candidate is
+    stored, and the count advances only for a neighbour (a data-dependent branch per candidate costs
+    more than the store; about a third of the candidates of the 3^d cells are neighbours)."""
+    cx, cy, cz = _home(pos, i, lo, cell, ncell)
+    xi = pos[0, i]
+    yi = pos[1, i]
+    zi = pos[2, i] if DIM == 3 else 0.0
+    nh = 0
+    for row in range(NROW):
+        for sx in range(NSX):
+            k0, k1 = _run(row, sx, cx, cy, cz, ncell)
+            for j in range(start[k0], start[k1]):
+                dx = min_image(xi - pos[0, j], L[0], PX)
+                dy = min_image(yi - pos[1, j], L[1], PY)
+                dz = 0.0
+                if DIM == 3:
+                    dz = min_image(zi - pos[2, j], L[2], PZ)
+                r2 = dx * dx + dy * dy + dz * dz
+                buf[nh] = j
+                if which == ALL:
+                    nh += r2 < H2
+                elif which == OTHERS:
+                    nh += (r2 < H2) & (j != i)
+                else:
+                    nh += (r2 < H2) & (fl[j] > 0.0)
+    return nh
+
+
+@njit(inline="always")
+def _sep(pos, i, j, L):
     """r_i - r_j by components (minimum image on periodic axes) and |r_ij|^2."""
-    dx = min_image(pos[0, i] - pos[0, j], prm[I_L], PX)
-    dy = min_image(pos[1, i] - pos[1, j], prm[I_L + 1], PY)
+    dx = min_image(pos[0, i] - pos[0, j], L[0], PX)
+    dy = min_image(pos[1, i] - pos[1, j], L[1], PY)
     dz = 0.0
     if DIM == 3:
-        dz = min_image(pos[2, i] - pos[2, j], prm[I_L + 2], PZ)
+        dz = min_image(pos[2, i] - pos[2, j], L[2], PZ)
     return dx, dy, dz, dx * dx + dy * dy + dz * dz
 
 
+@njit(inline="always")
+def _grad(r, q, cg, H):
+    """F = W'(r)/r = cg f'(q) / r."""
+    if GRAD_WENDLAND:
+        t = 1.0 - q
+        return (-20.0 * cg / H) * (t * t * t)
+    return cg * G_DF(q) / r
+
+
+@njit(inline="always")
+def _block(t, n):
+    """Particles [i0, i1) of block t of NCHUNK."""
+    nc = min(NCHUNK, n)
+    return t * n // nc, (t + 1) * n // nc
+
+
 @njit(cache=True, parallel=True)
-def equation_of_state(rho, fl, p, prm):
+def equation_of_state(rho, fl, p, prr, irho, prm):
+    """p = EOS(rho) for fluid particles, with p / rho^2 and 1 / rho for the pair loops."""
     for i in prange(rho.shape[0]):
         if fl[i] > 0.0:
-            p[i] = _pressure(rho[i], prm)
+            r = rho[i]
+            pi = _pressure(r, prm)
+            p[i] = pi
+            prr[i] = pi / (r * r)
+            irho[i] = 1.0 / r
 
 
-@njit(cache=True, parallel=True)
-def density_summation(pos, mass, fl, rho, start, lo, cell, ncell, prm):
-    """rho_i = sum_j m_j W_ij over fluid and wall particles, for fluid i."""
+@njit(cache=True, parallel=True, fastmath=PAIR_MATH)
+def density_summation(pos, mass, fl, rho, p, prr, irho, start, lo, cell, ncell, cap, prm):
+    """rho_i = sum_j m_j W_ij over fluid and wall particles, for fluid i; then its EOS (as equation_of_state)."""
     H = prm[I_H]
+    H2 = H * H
+    L = prm[I_L:I_L + 3]
     cw = SW / H ** DIM
     n = rho.shape[0]
-    for i in prange(n):
-        if fl[i] == 0.0:
-            continue
-        s = 0.0
-        for c in range(NB):
-            a, b = _cell_range(pos, i, c, start, lo, cell, ncell)
-            for j in range(a, b):
-                dx, dy, dz, r2 = _sep(pos, i, j, prm)
-                if r2 < H * H:
-                    s += mass[j] * W_F(math.sqrt(r2) / H)
-        rho[i] = cw * s
+    for t in prange(min(NCHUNK, n)):
+        buf = np.empty(cap, dtype=np.int64)
+        i0, i1 = _block(t, n)
+        for i in range(i0, i1):
+            if fl[i] == 0.0:
+                continue
+            nh = _hits(pos, fl, i, ALL, buf, start, lo, cell, ncell, L, H2)
+            s = 0.0
+            for k in range(nh):
+                j = buf[k]
+                dx, dy, dz, r2 = _sep(pos, i, j, L)
+                s += mass[j] * W_F(math.sqrt(r2) / H)
+            r = cw * s
+            rho[i] = r
+            pi = _pressure(r, prm)
+            p[i] = pi
+            prr[i] = pi / (r * r)
+            irho[i] = 1.0 / r
 
 
 @njit(cache=True, parallel=True)
-def wall_extrapolation(pos, vel, rho, p, fl, start, lo, cell, ncell, prm):
-    """Adami et al. 2012 wall pressure, density and ghost velocity, for wall particles."""
+def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell, ncell, prm):
+    """Adami et al. 2012 wall pressure, density and ghost velocity, for wall particles (with p / rho^2
+    and 1 / rho). A wall particle with no fluid particle in its 3^d cells (fstart: fluid prefix count
+    per cell) takes the no-neighbour values directly."""
     H = prm[I_H]
+    H2 = H * H
+    L = prm[I_L:I_L + 3]
     gx, gy, gz = prm[I_G], prm[I_G + 1], prm[I_G + 2]
     n = rho.shape[0]
     for w in prange(n):
         if fl[w] > 0.0:
             continue
+        cx, cy, cz = _home(pos, w, lo, cell, ncell)
+        nfl = 0
+        for row in range(NROW):
+            for sx in range(NSX):
+                k0, k1 = _run(row, sx, cx, cy, cz, ncell)
+                nfl += fstart[k1] - fstart[k0]
         sw = 0.0
         spw = 0.0
         srx = 0.0
@@ -158,25 +276,27 @@ def wall_extrapolation(pos, vel, rho, p, fl, start, lo, cell, ncell, prm):
         svx = 0.0
         svy = 0.0
         svz = 0.0
-        for c in range(NB):
-            a, b = _cell_range(pos, w, c, start, lo, cell, ncell)
-            for j in range(a, b):
-                if fl[j] == 0.0:
-                    continue
-                dx, dy, dz, r2 = _sep(pos, w, j, prm)
-                if r2 >= H * H:
-                    continue
-                wq = W_F(math.sqrt(r2) / H)
-                sw += wq
-                spw += p[j] * wq
-                rw = rho[j] * wq
-                srx += rw * dx
-                sry += rw * dy
-                svx += vel[0, j] * wq
-                svy += vel[1, j] * wq
-                if DIM == 3:
-                    srz += rw * dz
-                    svz += vel[2, j] * wq
+        if nfl > 0:
+            for row in range(NROW):
+                for sx in range(NSX):
+                    k0, k1 = _run(row, sx, cx, cy, cz, ncell)
+                    for j in range(start[k0], start[k1]):
+                        if fl[j] == 0.0:
+                            continue
+                        dx, dy, dz, r2 = _sep(pos, w, j, L)
+                        if r2 >= H2:
+                            continue
+                        wq = W_F(math.sqrt(r2) / H)
+                        sw += wq
+                        spw += p[j] * wq
+                        rw = rho[j] * wq
+                        srx += rw * dx
+                        sry += rw * dy
+                        svx += vel[0, j] * wq
+                        svy += vel[1, j] * wq
+                        if DIM == 3:
+                            srz += rw * dz
+                            svz += vel[2, j] * wq
         if sw > 0.0:
             pw = spw
             if GRAVITY:
@@ -185,22 +305,28 @@ def wall_extrapolation(pos, vel, rho, p, fl, start, lo, cell, ncell, prm):
             if pw < prm[I_PB]:
                 pw = prm[I_PB]  # no suction from a wall: a free surface beside it would stick and climb
             p[w] = pw
-            rho[w] = _density(pw, prm)
+            rw = _density(pw, prm)
+            rho[w] = rw
             sgn = -1.0 if NO_SLIP else 1.0
             vel[0, w] = sgn * svx / sw
             vel[1, w] = sgn * svy / sw
             if DIM == 3:
                 vel[2, w] = sgn * svz / sw
         else:
-            p[w] = prm[I_PB]
-            rho[w] = prm[I_RHO0]
+            pw = prm[I_PB]
+            rw = prm[I_RHO0]
+            p[w] = pw
+            rho[w] = rw
             for k in range(DIM):
                 vel[k, w] = 0.0
+        prr[w] = pw / (rw * rw)
+        irho[w] = 1.0 / rw
 
 
-@njit(cache=True, parallel=True)
-def colour_normals(pos, mass, rho, fl, start, lo, cell, ncell, prm, nhat, nmag, shift):
-    """Colour gradient n_i = sum_j V_j grad W_ij over fluid j: unit normal nhat (into the fluid), |n|.
+@njit(cache=True, parallel=True, fastmath=PAIR_MATH)
+def colour_normals(pos, mass, rho, irho, fl, start, lo, cell, ncell, cap, prm, nhat, nmag, wsurf, shift):
+    """Colour gradient n_i = sum_j V_j grad W_ij over fluid j: unit normal nhat (into the fluid), |n|,
+    and the surface weight w(|n|) of the surface tension (wsurf).
 
     With SHIFT, also the direction of the particle shift of Sun et al. 2017 (delta+-SPH), over fluid and
     wall j: shift_i = -(2h)^2 sum_j (1 + R (W_ij/W(dx))^4) V_j grad W_ij, R = 0.2, with its normal
@@ -208,33 +334,35 @@ def colour_normals(pos, mass, rho, fl, start, lo, cell, ncell, prm, nhat, nmag, 
     itself). The step applies dr_i = C (|u|max dt / h) shift_i, i.e. Sun's CFL Ma (2h)^2 for C = 1.
     """
     H = prm[I_H]
+    H2 = H * H
     h = prm[I_h]
+    L = prm[I_L:I_L + 3]
+    thr = prm[I_THR] / h
     cg = SG / H ** (DIM + 1)
     w_dx = W_F(prm[I_DX] / H)
     n = rho.shape[0]
-    for i in prange(n):
-        nx = 0.0
-        ny = 0.0
-        nz = 0.0
-        sx = 0.0
-        sy = 0.0
-        sz = 0.0
-        if fl[i] > 0.0:
-            for c in range(NB):
-                a, b = _cell_range(pos, i, c, start, lo, cell, ncell)
-                for j in range(a, b):
-                    if j == i:
-                        continue
-                    dx, dy, dz, r2 = _sep(pos, i, j, prm)
-                    if r2 >= H * H:
-                        continue
+    for t in prange(min(NCHUNK, n)):
+        buf = np.empty(cap, dtype=np.int64)
+        i0, i1 = _block(t, n)
+        for i in range(i0, i1):
+            nx = 0.0
+            ny = 0.0
+            nz = 0.0
+            sx = 0.0
+            sy = 0.0
+            sz = 0.0
+            if fl[i] > 0.0:
+                nh = _hits(pos, fl, i, OTHERS, buf, start, lo, cell, ncell, L, H2)
+                for k in range(nh):
+                    j = buf[k]
+                    dx, dy, dz, r2 = _sep(pos, i, j, L)
                     r = math.sqrt(r2)
                     q = r / H
-                    F = cg * G_DF(q) / r * mass[j] / rho[j]
-                    if fl[j] > 0.0:
-                        nx += F * dx
-                        ny += F * dy
-                        nz += F * dz
+                    F = _grad(r, q, cg, H) * mass[j] * irho[j]
+                    fj = fl[j]
+                    nx += fj * F * dx
+                    ny += fj * F * dy
+                    nz += fj * F * dz
                     if SHIFT:
                         wr = W_F(q) / w_dx
                         wr *= wr
@@ -242,138 +370,160 @@ def colour_normals(pos, mass, rho, fl, start, lo, cell, ncell, prm, nhat, nmag, 
                         sx += fs * dx
                         sy += fs * dy
                         sz += fs * dz
-        m = math.sqrt(nx * nx + ny * ny + nz * nz)
-        nmag[i] = m
-        inv = 1.0 / m if m > 0.0 else 0.0
-        nhat[0, i] = nx * inv
-        nhat[1, i] = ny * inv
-        if DIM == 3:
-            nhat[2, i] = nz * inv
-        if SHIFT:
-            c = -4.0 * h * h
-            sx *= c
-            sy *= c
-            sz *= c
-            if m * h > prm[I_SHIFT_FS]:
-                d = sx * nhat[0, i] + sy * nhat[1, i]
-                if DIM == 3:
-                    d += sz * nhat[2, i]
-                sx -= d * nhat[0, i]
-                sy -= d * nhat[1, i]
-                if DIM == 3:
-                    sz -= d * nhat[2, i]
-            shift[0, i] = sx
-            shift[1, i] = sy
+            m = math.sqrt(nx * nx + ny * ny + nz * nz)
+            nmag[i] = m
+            wsurf[i] = _surface_weight(m, thr) * fl[i] if ST != 0 else 0.0
+            inv = 1.0 / m if m > 0.0 else 0.0
+            nhat[0, i] = nx * inv
+            nhat[1, i] = ny * inv
             if DIM == 3:
-                shift[2, i] = sz
+                nhat[2, i] = nz * inv
+            if SHIFT:
+                c = -4.0 * h * h
+                sx *= c
+                sy *= c
+                sz *= c
+                if m * h > prm[I_SHIFT_FS]:
+                    d = sx * nhat[0, i] + sy * nhat[1, i]
+                    if DIM == 3:
+                        d += sz * nhat[2, i]
+                    sx -= d * nhat[0, i]
+                    sy -= d * nhat[1, i]
+                    if DIM == 3:
+                        sz -= d * nhat[2, i]
+                shift[0, i] = sx
+                shift[1, i] = sy
+                if DIM == 3:
+                    shift[2, i] = sz
 
 
-@njit(cache=True, parallel=True)
-def interactions(pos, vel, rho, p, mass, fl, nhat, nmag, start, lo, cell, ncell, prm, acc, drho):
-    """Acceleration and density rate of every fluid particle: one fused pass over its neighbours."""
+@njit(cache=True, parallel=True, fastmath=PAIR_MATH)
+def interactions(pos, vel, rho, prr, irho, mass, fl, nhat, nmag, wsurf, start, lo, cell, ncell, cap, prm,
+                 acc, drho):
+    """Acceleration and density rate of every fluid particle: one fused pass over its neighbours
+    (walls get 0). prr = p / rho^2, irho = 1 / rho, wsurf = surface weight (colour_normals)."""
     H = prm[I_H]
     h = prm[I_h]
     H2 = H * H
+    L = prm[I_L:I_L + 3]
     eta2 = 0.01 * h * h
     c0 = prm[I_C0]
     nu = prm[I_NU]
     alpha = prm[I_ALPHA]
     ddiff = 2.0 * prm[I_DELTA] * h * c0
     sigma = prm[I_SIGMA]
-    thr = prm[I_THR] / h
     cw = SW / H ** DIM
     cg = SG / H ** (DIM + 1)
     cl = SL / H ** (DIM + 2)
     clw = SW / H ** (DIM + 2)
     rho0 = prm[I_RHO0]
     B = rho0 * c0 * c0 / prm[I_GAMMA]
-    inv_gamma = 1.0 / prm[I_GAMMA]
+    inv_B = 1.0 / B
+    inv_c02 = 1.0 / (c0 * c0)
+    a = 1.0 / prm[I_GAMMA]
+    c2, c3, c4, c5, c6 = (a - 1.0) / 2.0, (a - 2.0) / 3.0, (a - 3.0) / 4.0, (a - 4.0) / 5.0, (a - 5.0) / 6.0
     gx, gy, gz = prm[I_G], prm[I_G + 1], prm[I_G + 2]
     n = rho.shape[0]
-    for i in prange(n):
-        if fl[i] == 0.0:
-            continue
-        ui = vel[0, i]
-        vi = vel[1, i]
-        wi = vel[2, i] if DIM == 3 else 0.0
-        rhoi = rho[i]
-        pri = p[i] / (rhoi * rhoi)
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
-        dr = 0.0
-        good_i = False
-        nxi = 0.0
-        nyi = 0.0
-        nzi = 0.0
-        w_i = 0.0
-        if ST != 0:
-            w_i = _surface_weight(nmag[i], thr)
-            good_i = w_i > 0.0
-            nxi = nhat[0, i]
-            nyi = nhat[1, i]
-            if DIM == 3:
-                nzi = nhat[2, i]
-        div = 0.0
-        shep = 0.0
-        lapc = 0.0
-        for c in range(NB):
-            a, b = _cell_range(pos, i, c, start, lo, cell, ncell)
-            for j in range(a, b):
-                if j == i:
-                    continue
-                dx, dy, dz, r2 = _sep(pos, i, j, prm)
-                if r2 >= H2:
-                    continue
+    for t in prange(min(NCHUNK, n)):
+        buf = np.empty(cap, dtype=np.int64)
+        i0, i1 = _block(t, n)
+        for i in range(i0, i1):
+            if fl[i] == 0.0:
+                for k in range(DIM):
+                    acc[k, i] = 0.0
+                drho[i] = 0.0
+                continue
+            nh = _hits(pos, fl, i, OTHERS, buf, start, lo, cell, ncell, L, H2)
+            xi = pos[0, i]
+            yi = pos[1, i]
+            zi = pos[2, i] if DIM == 3 else 0.0
+            ui = vel[0, i]
+            vi = vel[1, i]
+            wi = vel[2, i] if DIM == 3 else 0.0
+            rhoi = rho[i]
+            irhoi = irho[i]
+            pri = prr[i]
+            ax = 0.0
+            ay = 0.0
+            az = 0.0
+            dr = 0.0
+            good_i = False
+            nxi = 0.0
+            nyi = 0.0
+            nzi = 0.0
+            w_i = 0.0
+            if ST != 0:
+                w_i = wsurf[i]
+                good_i = w_i > 0.0
+                nxi = nhat[0, i]
+                nyi = nhat[1, i]
+                if DIM == 3:
+                    nzi = nhat[2, i]
+            div = 0.0
+            shep = 0.0
+            lapc = 0.0
+            nbig = 0
+            for k in range(nh):
+                j = buf[k]
+                dx = min_image(xi - pos[0, j], L[0], PX)
+                dy = min_image(yi - pos[1, j], L[1], PY)
+                dz = 0.0
+                if DIM == 3:
+                    dz = min_image(zi - pos[2, j], L[2], PZ)
+                r2 = dx * dx + dy * dy + dz * dz
                 r = math.sqrt(r2)
                 q = r / H
-                F = cg * G_DF(q) / r
+                F = _grad(r, q, cg, H)
                 mj = mass[j]
-                rhoj = rho[j]
                 fj = fl[j]
                 uj = vel[0, j]
                 vj = vel[1, j]
                 wj = vel[2, j] if DIM == 3 else 0.0
+                mF = mj * F
                 # pressure
-                fp = -mj * (pri + p[j] / (rhoj * rhoj)) * F
+                fp = -mF * (pri + prr[j])
                 ax += fp * dx
                 ay += fp * dy
                 az += fp * dz
                 # walls move with velocity 0; vel of a wall holds its ghost velocity for viscosity
                 vr = (ui - fj * uj) * dx + (vi - fj * vj) * dy + (wi - fj * wj) * dz
+                if ART_VISC or VISC == MORRIS:
+                    ie = 1.0 / (r2 + eta2)
                 if not DENSITY_SUM:
-                    dr += mj * F * vr
+                    dr += mF * vr
                     if DIFFUSION != 0:
-                        d_rho = rhoi - rhoj
+                        d_rho = rhoi - rho[j]
                         if DIFFUSION == 2:
                             dp_h = -rho0 * (gx * dx + gy * dy + gz * dz)
                             if EOS == 0:
-                                d_rho += rho0 * ((1.0 + dp_h / B) ** inv_gamma - 1.0)
+                                x = dp_h * inv_B
+                                d_rho += rho0 * _pow1m(x, a, c2, c3, c4, c5, c6)
+                                nbig += abs(x) >= SERIES_X
                             else:
-                                d_rho += dp_h / (c0 * c0)
-                        dr += fj * ddiff * d_rho * F * mj / rhoj
+                                d_rho += dp_h * inv_c02
+                        dr += fj * ddiff * d_rho * mF * irho[j]
                 if ART_VISC:
-                    if vr < 0.0:
-                        mu = h * vr / (r2 + eta2)
-                        fa = mj * alpha * c0 * mu / (0.5 * (rhoi + rhoj)) * F
-                        ax += fa * dx
-                        ay += fa * dy
-                        az += fa * dz
+                    # Monaghan: only approaching pairs (v_ij.r_ij < 0); min() keeps it free of a branch
+                    mu = h * min(vr, 0.0) * ie
+                    fa = mF * alpha * c0 * mu * 2.0 / (rhoi + rho[j])
+                    ax += fa * dx
+                    ay += fa * dy
+                    az += fa * dz
                 if VISC == MORRIS:
-                    fv = mj * nu * (rhoi + rhoj) / (rhoi * rhoj) * F * r2 / (r2 + eta2)
+                    fv = mF * nu * (irhoi + irho[j]) * r2 * ie
                     ax += fv * (ui - uj)
                     ay += fv * (vi - vj)
                     az += fv * (wi - wj)
                 elif VISC == MUELLER:
                     lap = cl * (L_D2F(q) + (DIM - 1) * L_DF(q) / q)
-                    fv = nu * mj / rhoj * lap
+                    fv = nu * mj * irho[j] * lap
                     ax += fv * (uj - ui)
                     ay += fv * (vj - vi)
                     az += fv * (wj - wi)
                 if ST == CSF:
-                    w_j = _surface_weight(nmag[j], thr) * fj
+                    w_j = wsurf[j]
                     if good_i and w_j > 0.0:
-                        Vj = w_j * mj / rhoj
+                        Vj = w_j * mj * irho[j]
                         dnx = nhat[0, j] - nxi
                         dny = nhat[1, j] - nyi
                         dnz = nhat[2, j] - nzi if DIM == 3 else 0.0
@@ -381,31 +531,40 @@ def interactions(pos, vel, rho, p, mass, fl, nhat, nmag, start, lo, cell, ncell,
                         shep += Vj * cw * W_F(q)
                 elif ST == CMUELLER:
                     if fj > 0.0:
-                        lapc += mj / rhoj * clw * (W_D2F(q) + (DIM - 1) * W_DF(q) / q)
+                        lapc += mj * irho[j] * clw * (W_D2F(q) + (DIM - 1) * W_DF(q) / q)
+            if DIFFUSION == 2 and EOS == 0 and not DENSITY_SUM:
+                if nbig > 0:  # pairs whose hydrostatic correction is beyond the series: pow, the rare case
+                    for k in range(nh):
+                        j = buf[k]
+                        dx, dy, dz, r2 = _sep(pos, i, j, L)
+                        x = -rho0 * (gx * dx + gy * dy + gz * dz) * inv_B
+                        if abs(x) >= SERIES_X:
+                            F = _grad(math.sqrt(r2), math.sqrt(r2) / H, cg, H)
+                            dr += fl[j] * ddiff * rho0 * ((1.0 + x) ** a - 1.0) * mass[j] * F * irho[j]
 
-        if GRAVITY:
-            ax += gx
-            ay += gy
-            az += gz
-        if BODY:
-            ax += prm[I_F]
-            ay += prm[I_F + 1]
-            az += prm[I_F + 2]
-        if ST == CSF:
-            if good_i and shep > 0.0:
-                kappa = -div / shep
-                s = w_i * sigma * kappa * nmag[i] / rhoi
-                ax += s * nxi
-                ay += s * nyi
-                az += s * nzi
-        elif ST == CMUELLER:
-            if good_i:
-                s = -w_i * sigma * lapc / rhoi
-                ax += s * nxi
-                ay += s * nyi
-                az += s * nzi
-        acc[0, i] = ax
-        acc[1, i] = ay
-        if DIM == 3:
-            acc[2, i] = az
-        drho[i] = dr
+            if GRAVITY:
+                ax += gx
+                ay += gy
+                az += gz
+            if BODY:
+                ax += prm[I_F]
+                ay += prm[I_F + 1]
+                az += prm[I_F + 2]
+            if ST == CSF:
+                if good_i and shep > 0.0:
+                    kappa = -div / shep
+                    s = w_i * sigma * kappa * nmag[i] / rhoi
+                    ax += s * nxi
+                    ay += s * nyi
+                    az += s * nzi
+            elif ST == CMUELLER:
+                if good_i:
+                    s = -w_i * sigma * lapc / rhoi
+                    ax += s * nxi
+                    ay += s * nyi
+                    az += s * nzi
+            acc[0, i] = ax
+            acc[1, i] = ay
+            if DIM == 3:
+                acc[2, i] = az
+            drho[i] = dr

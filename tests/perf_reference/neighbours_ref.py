@@ -1,0 +1,157 @@
+"""Uniform cell grid for neighbour search: cell = support radius H, counting sort, periodic axes.
+
+Particles are reordered by cell every step (counting sort, O(N)), so that the particles of a cell are
+contiguous in memory and the pair loops of `sph.scheme` read neighbours in order. A particle's
+neighbours lie in the 3^d cells around its own; on a periodic axis the cell index wraps and the pair
+distance takes the minimum image.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+
+@dataclass
+class Grid:
+    lo: np.ndarray        # (3,) grid origin, m
+    cell: np.ndarray      # (3,) cell size, m (>= H)
+    ncell: np.ndarray     # (3,) int64 cells per axis (1 on unused axes)
+    periodic: np.ndarray  # (3,) bool
+    length: np.ndarray    # (3,) periodic length, m
+    dim: int
+
+    @property
+    def n_cells(self):
+        return int(np.prod(self.ncell))
+
+
+def make_grid(lo, hi, H, periodic, dim):
+    """Grid over [lo, hi] with cells of at least H; a periodic axis needs at least 3 cells."""
+    lo3 = np.zeros(3)
+    hi3 = np.ones(3)
+    lo3[:dim], hi3[:dim] = lo, hi
+    per = np.zeros(3, dtype=np.bool_)
+    per[:dim] = periodic
+    length = hi3 - lo3
+    ncell = np.maximum(np.floor(length / H).astype(np.int64), 1)
+    ncell[dim:] = 1
+    for k in range(dim):
+        if per[k] and ncell[k] < 3:
+            raise ValueError(f"periodic axis {'xyz'[k]}: length {length[k]:g} m holds fewer than "
+                             f"3 cells of the support radius {H:g} m")
+    cell = length / ncell
+    if ncell.prod() > 2**31:
+        raise ValueError(f"neighbour grid of {ncell[:dim].tolist()} cells is too large")
+    return Grid(lo=lo3, cell=cell, ncell=ncell, periodic=per, length=length, dim=dim)
+
+
+@njit(cache=True, parallel=True)
+def cell_ids(pos, lo, cell, ncell):
+    """Linear cell index cx + nx (cy + ny cz) of each particle; positions are clamped to the grid."""
+    dim, n = pos.shape
+    out = np.empty(n, dtype=np.int64)
+    for i in prange(n):
+        c = 0
+        stride = 1
+        for k in range(dim):
+            ck = int((pos[k, i] - lo[k]) / cell[k])
+            if ck < 0:
+                ck = 0
+            elif ck >= ncell[k]:
+                ck = ncell[k] - 1
+            c += ck * stride
+            stride *= ncell[k]
+        out[i] = c
+    return out
+
+
+@njit(cache=True)
+def counting_sort(cid, n_cells):
+    """Stable counting sort: permutation `order` (sorted -> old index) and `start` (n_cells + 1)."""
+    n = cid.shape[0]
+    start = np.zeros(n_cells + 1, dtype=np.int64)
+    for i in range(n):
+        start[cid[i] + 1] += 1
+    for c in range(n_cells):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        c = cid[i]
+        order[fill[c]] = i
+        fill[c] += 1
+    return order, start
+
+
+@njit(cache=True, parallel=True)
+def gather_rows(a, order, out):
+    """out[:, i] = a[:, order[i]] for a 2D (components, N) array."""
+    m, n = a.shape
+    for i in prange(n):
+        o = order[i]
+        for k in range(m):
+            out[k, i] = a[k, o]
+
+
+@njit(cache=True, parallel=True)
+def gather(a, order, out):
+    for i in prange(a.shape[0]):
+        out[i] = a[order[i]]
+
+
+@njit(inline="always", cache=True)
+def wrap_cell(c, n, periodic):
+    """Neighbour cell index along one axis, -1 when outside a non-periodic grid."""
+    if c < 0:
+        return c + n if periodic else -1
+    if c >= n:
+        return c - n if periodic else -1
+    return c
+
+
+@njit(inline="always", cache=True)
+def min_image(d, length, periodic):
+    if periodic:
+        if d > 0.5 * length:
+            return d - length
+        if d < -0.5 * length:
+            return d + length
+    return d
+
+
+@njit(cache=True)
+def neighbour_pairs(pos, start, lo, cell, ncell, periodic, length, H):
+    """All ordered pairs (i, j), i != j, with |r_ij| < H, for particles sorted by cell (tests, tools)."""
+    dim, n = pos.shape
+    H2 = H * H
+    out_i = []
+    out_j = []
+    for i in range(n):
+        ci = np.zeros(3, dtype=np.int64)
+        for k in range(dim):
+            ci[k] = min(max(int((pos[k, i] - lo[k]) / cell[k]), 0), ncell[k] - 1)
+        zr = 1 if dim == 3 else 0
+        for oz in range(-zr, zr + 1):
+            cz = wrap_cell(ci[2] + oz, ncell[2], periodic[2]) if dim == 3 else 0
+            if cz < 0:
+                continue
+            for oy in range(-1, 2):
+                cy = wrap_cell(ci[1] + oy, ncell[1], periodic[1])
+                if cy < 0:
+                    continue
+                for ox in range(-1, 2):
+                    cx = wrap_cell(ci[0] + ox, ncell[0], periodic[0])
+                    if cx < 0:
+                        continue
+                    c = cx + ncell[0] * (cy + ncell[1] * cz)
+                    for j in range(start[c], start[c + 1]):
+                        if j == i:
+                            continue
+                        r2 = 0.0
+                        for k in range(dim):
+                            d = min_image(pos[k, i] - pos[k, j], length[k], periodic[k])
+                            r2 += d * d
+                        if r2 < H2:
+                            out_i.append(i)
+                            out_j.append(j)
+    return np.array(out_i, dtype=np.int64), np.array(out_j, dtype=np.int64)
