@@ -13,23 +13,47 @@ def _run(argv):
     from .integrate import Simulation
     from .scene import SceneError, load_scene
 
-    ap = argparse.ArgumentParser(prog="sph run", description="Run one scene file.")
-    ap.add_argument("scene")
+    ap = argparse.ArgumentParser(prog="sph run", description="Run one scene file (or resume a run).")
+    ap.add_argument("scene", nargs="?", help="scene file (.toml); not with --resume")
     ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                     help="override any scene key (checked like the file)")
     ap.add_argument("--out", default=None, help="output folder (default out/<case>)")
+    ap.add_argument("--resume", default=None, metavar="DIR",
+                    help="continue the run in DIR from DIR/checkpoint.npz, with the scene stored there")
     ap.add_argument("--quiet", action="store_true", help="no progress line")
     args = ap.parse_args(argv)
-    try:
-        scene = load_scene(args.scene, args.set)
-        sim = Simulation(scene)
-    except (SceneError, ValueError) as e:
-        print(f"sph run: error: {e}", file=sys.stderr)
+
+    def fail(msg):
+        print(f"sph run: error: {msg}", file=sys.stderr)
         return 2
-    out = Path(args.out or Path("out") / scene.name)
-    if out.exists() and not out.is_dir():
-        print(f"sph run: error: --out {out} exists and is not a folder", file=sys.stderr)
-        return 2
+
+    resume = None
+    if args.resume is not None:
+        from .checkpoint import CheckpointError, load
+
+        if args.scene is not None or args.set:
+            return fail("--resume continues the scene stored in the checkpoint: give no scene file or --set")
+        if args.out is not None and Path(args.out).resolve() != Path(args.resume).resolve():
+            return fail("--resume writes into its own folder; --out must be omitted or the same folder")
+        try:
+            scene, sim, outputs, last_good = load(args.resume)
+        except (CheckpointError, SceneError, ValueError) as e:
+            return fail(e)
+        resume = (outputs, last_good)
+        out = Path(args.resume)
+    else:
+        if args.scene is None:
+            return fail("a scene file is required (sph run SCENE.toml [--set section.key=value] [--out DIR])")
+        try:
+            scene = load_scene(args.scene, args.set)
+            sim = Simulation(scene)
+        except (SceneError, ValueError) as e:
+            return fail(e)
+        out = Path(args.out or Path("out") / scene.name)
+        if out.exists() and not out.is_dir():
+            return fail(f"--out {out} exists and is not a folder")
+        if not out.exists() and out.parent.exists() and not out.parent.is_dir():
+            return fail(f"--out {out}: {out.parent} is not a folder")
     try:
         from validation import cases  # the case's analysis, when the suite is installed beside the solver
         analysis = cases.analysis_for(scene)
@@ -38,7 +62,7 @@ def _run(argv):
     from .run import run_scene
 
     summary, sim = run_scene(scene, out, observers=[analysis] if analysis else [], progress=not args.quiet,
-                             sim=sim)
+                             sim=sim, resume=resume)
     if summary["status"] == "ok" and analysis is not None:
         files, metrics = analysis.finish()
         cases.write_files(out, files)
@@ -88,6 +112,7 @@ def main(argv=None):
     if not argv or argv[0] in ("-h", "--help") or argv[0] not in COMMANDS:
         print("usage: sph {" + ",".join(COMMANDS) + "} ...\n"
               "  run SCENE.toml [--set section.key=value ...] [--out DIR]   run one scene\n"
+              "  run --resume DIR                                           continue a run from DIR/checkpoint.npz\n"
               "  surface PARTICLES.vtp --out SURFACE.vtp [...]             free-surface mesh (histopyramid MC)\n"
               "  bench [--json FILE]                                        solver benchmarks\n"
               "  foam SCENE.toml --resolution N                             the scene in OpenFOAM interFoam\n"

@@ -6,6 +6,8 @@ its limit, kinetic energy, momentum, mass, max |rho/rho0 - 1|, max speed, counts
 (case, dim, counts, steps, wall time, compile time, status "ok" | "unstable", the reason, the scene).
 A run that goes unstable writes its last good state (`last_good.vtp`), says why in summary.json and
 on stderr, and returns status "unstable"; it is never written out as a result.
+With `output.checkpoint_every` / `output.checkpoint_seconds` it also keeps `checkpoint.npz` (sph.checkpoint),
+from which `run_scene(..., resume=...)` (`sph run --resume DIR`) continues bit for bit.
 """
 import math
 import sys
@@ -14,7 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import io
+from . import checkpoint, io
 from .integrate import Simulation, Unstable, run
 
 
@@ -49,8 +51,11 @@ def output_times(scene):
     return [k * dt for k in range(n + 1)] + ([t_end] if n * dt < t_end - 1e-12 else [])
 
 
-def run_scene(scene, out_dir, observers=(), progress=True, sim=None):
-    """Run a checked scene into out_dir; observers are objects with times() and observe(sim)."""
+def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=None, resume=None):
+    """Run a checked scene into out_dir; observers are objects with times() and observe(sim).
+
+    `on_step(sim)`: called after every step (before the checkpoint hook). `resume`: the (outputs,
+    last_good) of `sph.checkpoint.load`, with `sim` the loaded Simulation: continue that run."""
     threads = scene["numerics"]["threads"]
     if threads > 0:
         import numba
@@ -67,6 +72,40 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None):
     diag = []
     last_good = {}
     tol = 1e-9 * max(1.0, scene["numerics"]["t_end"])
+    wall_before, resumed = 0.0, None
+    if resume is not None:
+        resumed = {"from_t": sim.t, "from_step": sim.steps,
+                   "removed_temporaries": checkpoint.remove_stale_temporaries(out)}
+        outputs, lg = resume
+        series = {k: [tuple(e) for e in v] for k, v in outputs["series"].items()}
+        diag = list(outputs["diagnostics"])
+        if lg is not None:
+            last_good.update(P=lg, t=outputs["last_good_t"])
+        for o, st in zip(observers, outputs["observers"]):
+            checkpoint.restore_observer(o, st)
+        wall_before = resumed["wall_time_before_s"] = outputs["wall_time_s"]
+    t_start = time.perf_counter()
+
+    def ckpt_state():
+        return ({"series": series, "diagnostics": diag, "last_good_t": last_good.get("t"),
+                 "observers": [checkpoint.observer_state(o) for o in observers],
+                 "wall_time_s": wall_before + time.perf_counter() - t_start}, last_good.get("P"))
+
+    ckpt = checkpoint.Writer(out / checkpoint.NAME, scene["output"]["checkpoint_every"],
+                             scene["output"]["checkpoint_seconds"], ckpt_state)
+    pending = []  # a checkpoint due on a step that landed on an output time waits for that output
+
+    def at_output_time(s):
+        return any(abs(s.t - t) <= tol for t in times)
+
+    def step_hook(s):
+        if on_step is not None:
+            on_step(s)
+        if ckpt.enabled and ckpt.due(s):
+            if at_output_time(s):
+                pending.append(s.steps)
+            else:
+                ckpt.write(s)
 
     def on_output(s):
         last_good["P"] = s.P.copy()
@@ -94,11 +133,18 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None):
             series["surface"].append((s.t, name))
             io.write_pvd(out / "surface.pvd", series["surface"])
 
+    def output_hook(s):
+        on_output(s)
+        if pending:
+            pending.clear()
+            ckpt.write(s)
+
     prog = Progress(scene.name) if progress else None
     status, reason, info = "ok", "", {}
     t0 = time.perf_counter()
     try:
-        run(sim, output_times=times, on_output=on_output, progress=prog)
+        if resume is None or sim.t < scene["numerics"]["t_end"] - tol:  # a finished run has nothing to redo
+            run(sim, output_times=times, on_output=output_hook, progress=prog, on_step=step_hook)
     except Unstable as e:
         status, reason, info = "unstable", str(e), e.info
         if "P" in last_good:
@@ -108,7 +154,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None):
     finally:
         if prog is not None:
             prog.close()
-    wall = time.perf_counter() - t0
+    wall = time.perf_counter() - t0 + wall_before
     io.write_csv(out / "diagnostics.csv", pd.DataFrame(diag))
     summary = {
         "case": scene.name, "dim": scene.dim, "n_fluid": sim.P.n_fluid, "n_wall": sim.P.n - sim.P.n_fluid,
@@ -118,6 +164,8 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None):
         "last_good_t": last_good.get("t"), "metrics": {}, "overrides": scene.overrides,
         "scene": scene.to_dict(),
         "particle_steps_per_s": sim.P.n_fluid * sim.steps / max(wall - sim.compile_time, 1e-9),
+        "checkpoints_written": ckpt.count,
+        "resumed": resumed,
     }
     io.write_json(out / "summary.json", summary)
     return summary, sim

@@ -21,7 +21,7 @@ CHOICES = {
     ("physics", "density_diffusion"): ("none", "molteni_2009", "fourtakas_2019"),
     ("physics", "eos"): ("tait", "ideal_gas"),
     ("physics", "viscosity"): ("none", "mueller_2003", "morris_1997"),
-    ("physics", "surface_tension"): ("none", "csf_morris_2000", "colour_field_mueller_2003"),
+    ("physics", "surface_tension"): ("none", "csf_lsq", "csf_morris_2000", "colour_field_mueller_2003"),
     ("physics", "wall_bc"): ("adami_2012",),
     ("physics", "shifting"): ("none", "sun_2017"),
     ("physics", "wall_slip"): ("no_slip", "free_slip"),
@@ -33,14 +33,14 @@ POSITIVE = {
     ("case", "length_scale"), ("fluid", "rho0"), ("physics", "c0"), ("physics", "gamma"),
     ("numerics", "h_over_dx"), ("numerics", "resolution"), ("numerics", "cfl"),
     ("numerics", "cfl_viscous"), ("numerics", "cfl_force"), ("numerics", "cfl_surface_tension"),
-    ("numerics", "t_end"), ("numerics", "max_steps"), ("numerics", "dt_collapse"),
+    ("numerics", "max_steps"), ("numerics", "dt_collapse"),  # t_end: its own "required" check in _check
     ("numerics", "max_density_error"),
 }
 NON_NEGATIVE = {
     ("fluid", "nu"), ("fluid", "sigma"), ("physics", "delta"), ("physics", "artificial_viscosity"),
     ("physics", "surface_threshold"), ("physics", "shifting_coefficient"),
     ("physics", "shifting_surface_threshold"), ("geometry", "wall_layers"), ("output", "interval"),
-    ("output", "checkpoint_every"), ("numerics", "threads"),
+    ("output", "checkpoint_every"), ("output", "checkpoint_seconds"), ("numerics", "threads"),
 }
 VECTOR_OR_NONE = {("physics", "gravity"), ("physics", "body_force")}
 FACES = ("x-", "x+", "y-", "y+", "z-", "z+")
@@ -196,6 +196,8 @@ def _check(data, defaults, file):
                 if val != "none" and not (isinstance(val, list) and all(
                         isinstance(x, (int, float)) and not isinstance(x, bool) for x in val)):
                     err(sec, key, f"expected \"none\" or an array of numbers, got {val!r}")
+                if val != "none" and not all(math.isfinite(x) for x in val):
+                    err(sec, key, f"must be finite, got {val!r}")
                 continue
             if isinstance(dval, float) and isinstance(val, int) and not isinstance(val, bool):
                 val = data[sec][key] = float(val)

@@ -1,0 +1,216 @@
+"""Bad input: malformed scene files, command lines and particle files each give one clear error naming the
+problem, exit code 2, and write nothing (the --out folder / file does not exist afterwards)."""
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sph.cli import main
+
+REPO = Path(__file__).resolve().parents[1]
+
+GOOD = """
+[case]
+name = "tiny"
+dim = 2
+length_scale = 0.1
+
+[geometry]
+domain_min = [0.0, 0.0]
+domain_max = [0.4, 0.3]
+walls = ["x-", "x+", "y-"]
+
+[[geometry.fluid]]
+kind = "box"
+min = [0.0, 0.0]
+max = [0.1, 0.2]
+
+[physics]
+c0 = 15.0
+artificial_viscosity = 0.02
+gravity = [0.0, -9.81]
+
+[numerics]
+resolution = 10.0
+t_end = 0.01
+"""
+
+
+def _edit(text, old, new):
+    assert old in text, old
+    return text.replace(old, new, 1)
+
+
+# (id, scene text, expected words in the message)
+SCENES = [
+    ("unknown_key", _edit(GOOD, "t_end = 0.01", "t_end = 0.01\nfrobnicate = 1"), ["[numerics] frobnicate", "unknown key"]),
+    ("unknown_section", GOOD + "\n[solver]\nfast = true\n", ["[solver]", "unknown section"]),
+    ("wrong_type", _edit(GOOD, "c0 = 15.0", 'c0 = "fast"'), ["[physics] c0", "expected a number"]),
+    ("negative_resolution", _edit(GOOD, "resolution = 10.0", "resolution = -10.0"), ["resolution", "must be > 0"]),
+    ("negative_length_scale_dx", _edit(GOOD, "length_scale = 0.1", "length_scale = -0.1"), ["length_scale", "must be > 0"]),
+    ("h_below_dx", _edit(GOOD, "t_end = 0.01", "t_end = 0.01\nh_over_dx = 0.8"), ["h_over_dx", "h must be >= dx"]),
+    ("fluid_outside_domain", _edit(GOOD, "max = [0.1, 0.2]", "max = [0.5, 0.2]"), ["fluid[0]", "outside the domain on axis x"]),
+    ("missing_t_end", _edit(GOOD, "t_end = 0.01", ""), ["t_end", "required"]),
+    ("nan_value", _edit(GOOD, "c0 = 15.0", "c0 = nan"), ["[physics] c0", "finite"]),
+    ("inf_in_vector", _edit(GOOD, "gravity = [0.0, -9.81]", "gravity = [0.0, -inf]"), ["gravity", "finite"]),
+    ("empty_geometry", _edit(GOOD, '[[geometry.fluid]]\nkind = "box"\nmin = [0.0, 0.0]\nmax = [0.1, 0.2]\n', ""),
+     ["geometry.fluid", "at least one"]),
+    ("wrong_vector_dimension", _edit(GOOD, "gravity = [0.0, -9.81]", "gravity = [0.0, 0.0, -9.81]"),
+     ["gravity", "expected 2 components"]),
+    ("domain_wrong_dimension", _edit(GOOD, "domain_max = [0.4, 0.3]", "domain_max = [0.4, 0.3, 0.1]"),
+     ["domain_max", "expected 2 numbers"]),
+    ("unknown_kernel", _edit(GOOD, "t_end = 0.01", 't_end = 0.01\nkernel = "gaussian"'), ["kernel", "expected one of", "gaussian"]),
+    ("periodic_axis_with_wall", _edit(GOOD, 'walls = ["x-", "x+", "y-"]', 'walls = ["x-", "x+", "y-"]\nperiodic = [true, false]'),
+     ["walls", "periodic axis"]),
+    ("kdk_with_continuity", _edit(GOOD, "t_end = 0.01", 't_end = 0.01\nintegrator = "kdk"'), ["integrator", "kdk needs"]),
+    ("invalid_toml", _edit(GOOD, "c0 = 15.0", "c0 = = 15"), ["not valid TOML"]),
+    ("box_missing_max", _edit(GOOD, "max = [0.1, 0.2]\n", ""), ["fluid[0].max", "missing"]),
+    ("unknown_fluid_kind", _edit(GOOD, 'kind = "box"', 'kind = "blob"'), ["fluid[0].kind", "expected one of"]),
+    ("fluid_holds_no_particle", _edit(GOOD, "max = [0.1, 0.2]", "max = [0.001, 0.001]"), ["hold no particle"]),
+    ("surface_tension_without_sigma", _edit(GOOD, "c0 = 15.0", 'c0 = 15.0\nsurface_tension = "csf_morris_2000"'),
+     ["sigma", "must be > 0"]),
+    ("bad_case_name", _edit(GOOD, 'name = "tiny"', 'name = "Tiny Tank"'), ["[case] name", "letters"]),
+    ("negative_checkpoint_seconds", GOOD + "\n[output]\ncheckpoint_seconds = -1.0\n", ["checkpoint_seconds", "must be >= 0"]),
+    ("negative_wall_layers", _edit(GOOD, 'walls = ["x-", "x+", "y-"]', 'walls = ["x-", "x+", "y-"]\nwall_layers = -2'),
+     ["wall_layers", "must be >= 0"]),
+    ("unknown_wall_face", _edit(GOOD, 'walls = ["x-", "x+", "y-"]', 'walls = ["x-", "z+"]'), ["walls", "unknown face 'z+'"]),
+]
+
+
+def _run_main(argv, capsys):
+    code = main(argv)
+    err = capsys.readouterr().err
+    return code, err
+
+
+@pytest.mark.parametrize("name,text,words", SCENES, ids=[s[0] for s in SCENES])
+def test_bad_scene(name, text, words, tmp_path, capsys):
+    scene = tmp_path / "scene.toml"
+    scene.write_text(text)
+    out = tmp_path / "out"
+    code, err = _run_main(["run", str(scene), "--out", str(out), "--quiet"], capsys)
+    assert code == 2, err
+    assert err.startswith("sph run: error: ") and len(err.strip().splitlines()) == 1, err
+    for w in words:
+        assert w in err, f"{w!r} not in {err!r}"
+    assert not out.exists()
+
+
+def test_good_scene_is_good(tmp_path):
+    """The table's base scene is valid: each bad case is bad for its one edit."""
+    from sph.scene import load_scene
+
+    (tmp_path / "scene.toml").write_text(GOOD)
+    load_scene(tmp_path / "scene.toml")
+
+
+def test_missing_scene_file(tmp_path, capsys):
+    code, err = _run_main(["run", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "out")], capsys)
+    assert code == 2 and "nope.toml" in err and "file not found" in err
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.fixture
+def good_scene(tmp_path):
+    p = tmp_path / "scene.toml"
+    p.write_text(GOOD)
+    return p
+
+
+CLI = [
+    ("no_scene", lambda s, o: ["run", "--out", str(o)], ["scene file is required"]),
+    ("set_without_equals", lambda s, o: ["run", str(s), "--set", "numerics.cfl", "--out", str(o)],
+     ["numerics.cfl", "expected section.key=value"]),
+    ("set_without_section", lambda s, o: ["run", str(s), "--set", "cfl=0.1", "--out", str(o)], ["expected section.key=value"]),
+    ("set_unknown_key", lambda s, o: ["run", str(s), "--set", "numerics.speed=2", "--out", str(o)],
+     ["[numerics] speed", "unknown key"]),
+    ("set_bad_value", lambda s, o: ["run", str(s), "--set", "numerics.cfl=-1", "--out", str(o)], ["cfl", "must be > 0"]),
+    ("resume_without_checkpoint", lambda s, o: ["run", "--resume", str(o.parent)], ["no checkpoint"]),
+    ("resume_with_set", lambda s, o: ["run", "--resume", str(o.parent), "--set", "numerics.cfl=0.1"], ["give no scene file or --set"]),
+]
+
+
+@pytest.mark.parametrize("name,argv,words", CLI, ids=[c[0] for c in CLI])
+def test_bad_command_line(name, argv, words, good_scene, tmp_path, capsys):
+    out = tmp_path / "out"
+    code, err = _run_main(argv(good_scene, out), capsys)
+    assert code == 2, err
+    for w in words:
+        assert w in err, f"{w!r} not in {err!r}"
+    assert not out.exists()
+
+
+def test_unknown_option_subprocess(good_scene, tmp_path):
+    """argparse's own errors exit 2 from the real command too."""
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "sph.cli", "run", str(good_scene), "--frobnicate", "--out", str(out)],
+                       cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "unrecognized arguments: --frobnicate" in r.stderr
+    assert not out.exists()
+
+
+def test_out_is_a_file(good_scene, tmp_path, capsys):
+    f = tmp_path / "out.txt"
+    f.write_text("keep me")
+    code, err = _run_main(["run", str(good_scene), "--out", str(f)], capsys)
+    assert code == 2 and "exists and is not a folder" in err
+    assert f.read_text() == "keep me"
+    code, err = _run_main(["run", str(good_scene), "--out", str(f / "sub")], capsys)
+    assert code == 2 and "is not a folder" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.txt", "scene.toml"]
+
+
+def test_bad_scene_subprocess_exit_code(tmp_path):
+    """The real `python -m sph.cli run` exits 2 with the message on stderr and nothing on stdout."""
+    scene = tmp_path / "scene.toml"
+    scene.write_text(_edit(GOOD, "c0 = 15.0", "c0 = -15.0"))
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "sph.cli", "run", str(scene), "--out", str(out)], cwd=REPO,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "[physics] c0: must be > 0" in r.stderr and r.stdout == ""
+    assert not out.exists()
+
+
+# ---- particle files for `sph surface` ------------------------------------------------------------
+def _write_points(path, pts):
+    import pyvista as pv
+
+    pv.PolyData(np.asarray(pts, dtype=float)).save(str(path))
+
+
+def _surface_cases(tmp):
+    good = tmp / "good.vtp"
+    _write_points(good, np.random.default_rng(0).random((200, 3)) * 0.1)
+    text = tmp / "text.vtp"
+    text.write_text("these are not particles\n")
+    empty = tmp / "empty.vtp"
+    import pyvista as pv
+
+    pv.PolyData().save(str(empty))
+    return [
+        ("missing_file", [str(tmp / "nope.vtp")], ["not found"]),
+        ("not_a_vtk_file", [str(text)], ["cannot read particle file"]),
+        ("no_points", [str(empty)], ["no points"]),
+        ("negative_spacing", [str(good), "--spacing", "-0.01"], ["--spacing must be a positive number"]),
+        ("zero_dx", [str(good), "--dx", "0"], ["--dx must be a positive number"]),
+        ("nan_iso", [str(good), "--iso", "nan"], ["--iso must be finite"]),
+    ]
+
+
+SURFACE_IDS = ["missing_file", "not_a_vtk_file", "no_points", "negative_spacing", "zero_dx", "nan_iso"]
+
+
+@pytest.mark.parametrize("which", SURFACE_IDS)
+def test_bad_surface_input(which, tmp_path, capsys):
+    cases = {c[0]: c for c in _surface_cases(tmp_path)}
+    _, args, words = cases[which]
+    out = tmp_path / "surface.vtp"
+    code, err = _run_main(["surface", *args, "--out", str(out)], capsys)
+    assert code == 2, err
+    assert err.startswith("sph surface: error: ")
+    for w in words:
+        assert w in err, f"{w!r} not in {err!r}"
+    assert not out.exists()
+    assert not list(tmp_path.glob(".surface-*"))

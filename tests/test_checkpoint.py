@@ -1,0 +1,122 @@
+"""Checkpoints (sph/checkpoint.py): `sph run` killed with SIGKILL after its first checkpoint and resumed
+with `--resume` ends in the same state as an uninterrupted run, bit for bit with one thread."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sph import checkpoint
+from sph.cli import main
+from sph.run import run_scene
+from sph.scene import load_scene
+
+REPO = Path(__file__).resolve().parents[1]
+DAM = REPO / "cases" / "dam_break_2d.toml"
+ENV = {**os.environ, "NUMBA_NUM_THREADS": "1"}
+SETS = ["numerics.resolution=10", "numerics.t_end=0.3", "output.interval=0.01", "output.checkpoint_every=100"]
+
+
+def _cmd(*args):
+    return [sys.executable, "-m", "sph.cli", "run", *args, "--quiet"]
+
+
+def _sets():
+    return [a for s in SETS for a in ("--set", s)]
+
+
+def _particles(path):
+    import pyvista as pv
+
+    d = pv.read(str(path))
+    order = np.argsort(np.asarray(d.point_data["id"]))
+    return {"points": np.asarray(d.points)[order],
+            **{k: np.asarray(d.point_data[k])[order] for k in ("velocity", "rho", "p", "tag", "id")}}
+
+
+def test_sigkill_then_resume_is_bitwise_identical(tmp_path):
+    ref, cut = tmp_path / "ref", tmp_path / "cut"
+    uninterrupted = subprocess.Popen(_cmd(str(DAM), *_sets(), "--out", str(ref)), cwd=REPO, env=ENV,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    victim = subprocess.Popen(_cmd(str(DAM), *_sets(), "--out", str(cut)), cwd=REPO, env=ENV,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ck = cut / checkpoint.NAME
+    deadline = time.monotonic() + 240
+    while not ck.exists() and victim.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
+    assert ck.exists(), "no checkpoint appeared"
+    victim.send_signal(signal.SIGKILL)
+    assert victim.wait(timeout=30) == -signal.SIGKILL
+    assert not (cut / "summary.json").exists(), "the run finished before it was killed"
+    _, meta = checkpoint.read(cut)
+    assert 0 < meta["t"] < 0.3 and meta["steps"] % 100 == 0
+
+    r = subprocess.run(_cmd("--resume", str(cut)), cwd=REPO, env=ENV, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert uninterrupted.wait(timeout=300) == 0, uninterrupted.stderr.read().decode()
+
+    s_ref, s_cut = (json.loads((d / "summary.json").read_text()) for d in (ref, cut))
+    assert s_cut["resumed"]["from_step"] > 0 and s_ref["resumed"] is None
+    assert (s_ref["steps"], s_ref["t"], s_ref["metrics"]) == (s_cut["steps"], s_cut["t"], s_cut["metrics"])
+    last = sorted((ref / "particles").glob("*.vtp"))[-1].name
+    a, b = _particles(ref / "particles" / last), _particles(cut / "particles" / last)
+    for k in a:
+        assert np.array_equal(a[k], b[k]), k  # bitwise: equal floats, not close ones
+    for name in ("diagnostics.csv", "series.csv", "particles.pvd"):  # outputs and observer rows too
+        assert (ref / name).read_bytes() == (cut / name).read_bytes(), name
+    # the same files; a temporary file the kill left behind (.particles_NNNN.vtp.XXXXXXXX.vtp) was removed
+    assert sorted(p.name for p in (ref / "particles").iterdir()) == sorted(p.name for p in (cut / "particles").iterdir())
+    assert not [p for p in cut.rglob(".*") if p.is_file()]
+
+
+def test_checkpoint_file_holds_the_state_without_pickle(tmp_path):
+    sc = load_scene(DAM, {"numerics.resolution": 10.0, "numerics.t_end": 0.02, "output.checkpoint_every": 50})
+    summary, sim = run_scene(sc, tmp_path, progress=False)
+    assert summary["checkpoints_written"] >= 3
+    with np.load(tmp_path / checkpoint.NAME, allow_pickle=False) as z:
+        keys = set(z.files)
+        meta = json.loads(str(z["meta"]))
+    for k in checkpoint.P_FIELDS:
+        assert f"P_{k}" in keys and f"LG_{k}" in keys
+    assert set(checkpoint.SIM_ARRAYS) <= keys
+    assert {"t", "steps", "dt", "dt0", "dt_limit", "stats", "verlet_counter", "scene", "outputs"} <= set(meta)
+    assert meta["scene"]["data"] == sc.to_dict()
+    assert meta["outputs"]["series"]["particles"] and meta["outputs"]["diagnostics"]
+    assert not list(tmp_path.glob(".checkpoint.npz.*"))  # no temporary file left behind
+
+
+def test_checkpoint_on_an_output_step_waits_for_the_output(tmp_path):
+    """checkpoint_every = 1: the last step lands on t_end (an output time); its checkpoint is taken after
+    that output, so resuming from it has nothing left to do and repeats no output."""
+    sc = load_scene(DAM, {"numerics.resolution": 10.0, "numerics.t_end": 0.01, "output.interval": 0.005,
+                          "output.checkpoint_every": 1})
+    summary, sim = run_scene(sc, tmp_path, progress=False)
+    scene2, sim2, outputs, lg = checkpoint.load(tmp_path)
+    assert sim2.t == sim.t and sim2.steps == sim.steps
+    assert len(outputs["diagnostics"]) == 3 and len(outputs["series"]["particles"]) == 3
+    s2, sim2 = run_scene(scene2, tmp_path, progress=False, sim=sim2, resume=(outputs, lg))
+    assert s2["steps"] == summary["steps"]
+    assert len(list((tmp_path / "particles").glob("*.vtp"))) == 3
+
+
+def test_checkpoint_every_seconds_of_wall_time(tmp_path):
+    sc = load_scene(DAM, {"numerics.resolution": 10.0, "numerics.t_end": 0.05, "output.checkpoint_seconds": 0.05})
+    summary, _ = run_scene(sc, tmp_path, progress=False)
+    assert summary["checkpoints_written"] >= 1 and (tmp_path / checkpoint.NAME).is_file()
+    assert summary["scene"]["output"]["checkpoint_seconds"] == 0.05
+
+
+def test_resume_bad_input(tmp_path, capsys):
+    assert main(["run", "--resume", str(tmp_path)]) == 2
+    assert "no checkpoint" in capsys.readouterr().err
+    (tmp_path / checkpoint.NAME).write_bytes(b"not a zip file")
+    assert main(["run", "--resume", str(tmp_path)]) == 2
+    assert "cannot read checkpoint" in capsys.readouterr().err
+    assert main(["run", str(DAM), "--resume", str(tmp_path)]) == 2
+    assert "give no scene file" in capsys.readouterr().err
+    assert not (tmp_path / "summary.json").exists()
