@@ -19,7 +19,7 @@ from . import kernels
 
 TEMPLATE = Path(__file__).with_name("step_template.py")
 PARAMS = ["H", "h", "rho0", "c0", "gamma", "p_b", "nu", "alpha", "delta", "sigma", "threshold",
-          "gx", "gy", "gz", "fx", "fy", "fz", "Lx", "Ly", "Lz", "dx", "shift", "shift_fs"]
+          "gx", "gy", "gz", "fx", "fy", "fz", "Lx", "Ly", "Lz", "dx", "shift", "shift_fs", "delta_norm"]
 _loaded = {}
 
 
@@ -45,7 +45,7 @@ def config(scene):
         "ART_VISC": ph["artificial_viscosity"] > 0,
         "GRAVITY": ph["gravity"] != "none",
         "BODY": ph["body_force"] != "none",
-        "ST": {"none": 0, "csf_morris_2000": 1, "colour_field_mueller_2003": 2}[ph["surface_tension"]],
+        "ST": {"none": 0, "csf_morris_2000": 1, "colour_field_mueller_2003": 2, "csf_lsq": 3}[ph["surface_tension"]],
         "NO_SLIP": ph["wall_slip"] == "no_slip",
         "SHIFT": ph["shifting"] != "none",
         "_kernels": (kw, kg, kl),
@@ -114,6 +114,21 @@ def params(scene):
                 alpha=ph["artificial_viscosity"], delta=ph["delta"], sigma=fl["sigma"],
                 threshold=ph["surface_threshold"], gx=gv[0], gy=gv[1], gz=gv[2], fx=fv[0], fy=fv[1],
                 fz=fv[2], Lx=L[0], Ly=L[1], Lz=L[2], dx=scene.dx, shift=ph["shifting_coefficient"],
-                shift_fs=ph["shifting_surface_threshold"])
+                shift_fs=ph["shifting_surface_threshold"],
+                delta_norm=surface_kernel_integral(nu["kernel"], scene.dim))
     return np.array([vals[k] for k in PARAMS], dtype=np.float64)
 
+
+
+def surface_kernel_integral(kernel_set, dim):
+    """I = integral of the interpolation kernel's shape f(|x|/H) over a (dim-1)-plane, in units of H^(dim-1):
+    2D: int_-1^1 f(|s|) ds; 3D: 2 pi int_0^1 f(q) q dq. With it, n_s = sum_j f(q_ij) / (I H^(dim-1)) is the
+    number of surface particles per unit length (area) of a surface layer (csf_lsq's surface measure)."""
+    from scipy.integrate import quad
+
+    from . import kernels as K
+
+    f, _, _ = K.shape_functions(K.KERNEL_SETS[kernel_set][0])
+    if dim == 2:
+        return 2.0 * quad(f, 0.0, 1.0)[0]
+    return 2.0 * np.pi * quad(lambda q: f(q) * q, 0.0, 1.0)[0]

@@ -18,6 +18,12 @@ Equations (r_ij = r_i - r_j, grad W_ij = F_ij r_ij with F_ij = W'(r)/r, V_j = m_
   tension     CSF (Morris 2000): kappa_i = -sum_j w_j V_j (nhat_j - nhat_i).grad W_ij / sum_j w_j V_j W_ij,
               a_i = w_i sigma kappa_i n_i / rho_i, with w a ramp from 0 at |n| h = threshold to 1 at twice it
               (Morris uses a step; see _surface_weight).
+              csf_lsq (the drops' model): kappa from a least-squares fit of the tangential derivative of
+              nhat over the surface neighbours, kappa = -tr(grad_t nhat) (exact for a circle/sphere as
+              dx -> 0; the Shepard-normalised divergence above overestimates it ~2x over one surface layer),
+              and the force sigma kappa A_i on each surface particle, A_i = 1/n_s its share of the surface,
+              n_s = sum_j w_j f(q_ij) / (I H^(d-1)) the surface number density (I: sph.scheme.
+              surface_kernel_integral); |kappa| <= (d - 1)/h.
               Mueller et al. 2003: a_i = -sigma lap(c)_i n_i/|n_i| / rho_i, lap(c)_i = sum_j V_j lap W_ij.
 - shifting    Sun et al. 2017 (see colour_normals), applied to positions after each step.
 - walls       Adami, Hu & Adams 2012: p_w = (sum_f p_f W_wf + g.sum_f rho_f r_wf W_wf)/sum_f W_wf,
@@ -40,7 +46,7 @@ VISC = 2                  # 0 none, 1 mueller_2003, 2 morris_1997
 ART_VISC = False
 GRAVITY = True
 BODY = False
-ST = 0                    # 0 none, 1 csf_morris_2000, 2 colour_field_mueller_2003
+ST = 0                    # 0 none, 1 csf_morris_2000, 2 colour_field_mueller_2003, 3 csf_lsq
 NO_SLIP = True
 SHIFT = False
 from sph.kernels import wendland_c2_f as W_F, wendland_c2_df as W_DF, wendland_c2_d2f as W_D2F
@@ -50,7 +56,7 @@ SW, SG, SL = 2.228169203286535, 2.228169203286535, 2.228169203286535
 # ==== END CONFIG ====
 
 MUELLER, MORRIS = 1, 2
-CSF, CMUELLER = 1, 2
+CSF, CMUELLER, CSF_LSQ = 1, 2, 3
 NB = 27 if DIM == 3 else 9
 NROW = 9 if DIM == 3 else 3   # neighbour rows of cells (y, z offsets)
 NSX = 3 if PX else 1           # runs of cells per row: 1 (cx-1..cx+1 adjacent) unless x wraps
@@ -67,7 +73,7 @@ PAIR_MATH = {"reassoc", "contract", "arcp", "nsz"}
 # indices into the parameter vector `prm` (see sph.scheme.PARAMS)
 I_H, I_h, I_RHO0, I_C0, I_GAMMA, I_PB, I_NU, I_ALPHA, I_DELTA, I_SIGMA, I_THR = range(11)
 I_G, I_F, I_L = 11, 14, 17
-I_DX, I_SHIFT, I_SHIFT_FS = 20, 21, 22
+I_DX, I_SHIFT, I_SHIFT_FS, I_DNORM = 20, 21, 22, 23
 
 
 
@@ -463,6 +469,34 @@ def interactions(pos, vel, rho, prr, irho, mass, fl, nhat, nmag, wsurf, start, l
             shep = 0.0
             lapc = 0.0
             nbig = 0
+            # csf_lsq: tangent basis of particle i and the least-squares sums of its surface neighbours
+            t1x = -nyi
+            t1y = nxi
+            t1z = 0.0
+            t2x = 0.0
+            t2y = 0.0
+            t2z = 0.0
+            if ST == CSF_LSQ and DIM == 3 and good_i:
+                if abs(nxi) < 0.9:
+                    t1x, t1y, t1z = 1.0 - nxi * nxi, -nxi * nyi, -nxi * nzi
+                else:
+                    t1x, t1y, t1z = -nyi * nxi, 1.0 - nyi * nyi, -nyi * nzi
+                tn = 1.0 / math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
+                t1x *= tn
+                t1y *= tn
+                t1z *= tn
+                t2x = nyi * t1z - nzi * t1y
+                t2y = nzi * t1x - nxi * t1z
+                t2z = nxi * t1y - nyi * t1x
+            a11 = 0.0
+            a12 = 0.0
+            a22 = 0.0
+            b11 = 0.0
+            b12 = 0.0
+            b21 = 0.0
+            b22 = 0.0
+            ns = w_i  # surface number density sum, self term f(0) = 1
+            nsn = 0   # surface neighbours
             for k in range(nh):
                 j = buf[k]
                 dx = min_image(xi - pos[0, j], L[0], PX)
@@ -532,6 +566,28 @@ def interactions(pos, vel, rho, prr, irho, mass, fl, nhat, nmag, wsurf, start, l
                 elif ST == CMUELLER:
                     if fj > 0.0:
                         lapc += mj * irho[j] * clw * (W_D2F(q) + (DIM - 1) * W_DF(q) / q)
+                elif ST == CSF_LSQ:
+                    w_j = wsurf[j]
+                    if good_i and w_j > 0.0:
+                        fq = W_F(q)
+                        ns += w_j * fq
+                        nsn += 1
+                        wq = w_j * mj * irho[j] * fq
+                        dnx = nhat[0, j] - nxi
+                        dny = nhat[1, j] - nyi
+                        dnz = nhat[2, j] - nzi if DIM == 3 else 0.0
+                        s1 = -(dx * t1x + dy * t1y + dz * t1z)  # (r_j - r_i).t1
+                        n1 = dnx * t1x + dny * t1y + dnz * t1z
+                        a11 += wq * s1 * s1
+                        b11 += wq * n1 * s1
+                        if DIM == 3:
+                            s2 = -(dx * t2x + dy * t2y + dz * t2z)
+                            n2 = dnx * t2x + dny * t2y + dnz * t2z
+                            a12 += wq * s1 * s2
+                            a22 += wq * s2 * s2
+                            b12 += wq * n1 * s2
+                            b21 += wq * n2 * s1
+                            b22 += wq * n2 * s2
             if DIFFUSION == 2 and EOS == 0 and not DENSITY_SUM:
                 if nbig > 0:  # pairs whose hydrostatic correction is beyond the series: pow, the rare case
                     for k in range(nh):
@@ -557,6 +613,24 @@ def interactions(pos, vel, rho, prr, irho, mass, fl, nhat, nmag, wsurf, start, l
                     ax += s * nxi
                     ay += s * nyi
                     az += s * nzi
+            elif ST == CSF_LSQ:
+                kappa = 0.0
+                if DIM == 2:
+                    if good_i and nsn >= 2 and a11 > 0.0:
+                        kappa = -b11 / a11
+                else:
+                    det = a11 * a22 - a12 * a12
+                    if good_i and nsn >= 4 and det > 1e-6 * (a11 + a22) ** 2:
+                        kappa = -(b11 * a22 - b12 * a12 - b21 * a12 + b22 * a11) / det
+                # a surface resolved by particles cannot bend on a radius below h: a lone or torn-off
+                # particle's fit is noise, so |kappa| is capped at (d - 1)/h
+                kmax = (DIM - 1) / h
+                kappa = min(max(kappa, -kmax), kmax)
+                # area share of particle i: 1 / (surface number density), n_s = ns / (H^(d-1) I_(d-1))
+                s = w_i * sigma * kappa * prm[I_DNORM] * H ** (DIM - 1) / (mass[i] * ns) if good_i else 0.0
+                ax += s * nxi
+                ay += s * nyi
+                az += s * nzi
             elif ST == CMUELLER:
                 if good_i:
                     s = -w_i * sigma * lapc / rhoi

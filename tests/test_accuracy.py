@@ -16,11 +16,7 @@ from validation.runner import run_sph
 CASES = Path(__file__).resolve().parents[1] / "cases"
 # Known failures: the gate stays as written; the test is a strict xfail so it turns red when the
 # figure changes (an XPASS means the gate now passes and this entry must go).
-KNOWN_FAILURES = {
-    ("droplet_2d", 15.0): "single-phase CSF (Morris 2000) + shifting: period +6.0 % at R/dx = 15 (gate 5 %); "
-                          "the static Laplace force is right to 4 % but the restoring force of the mode is "
-                          "~12 % weak; see the closing note of the cases issue",
-}
+KNOWN_FAILURES = {}
 
 
 def gate_params(slow):
