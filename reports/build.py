@@ -884,10 +884,32 @@ def _write_site(site: Path, table_path: Path, runs: list[Run]):
         title="sph-validate report", generated=generated, table=str(table_path), n_rows=len(runs),
         n_latest=sum(1 for r in runs if r.latest), counts=counts, gates=grows, cases=case_summaries,
         not_ok=not_ok_rows(runs), env=environment(runs),
+        stability=stability_maps(table_path.parent / "stability", site / "img" / "stability"),
     )
     (site / "index.html").write_text(index, encoding="utf-8")
     (site / "figures.json").write_text(json.dumps(manifest, indent=1, sort_keys=True), encoding="utf-8")
     (site / MARKER).write_text("written by reports.build; a rebuild replaces this folder\n", encoding="utf-8")
+
+
+def stability_maps(src: Path, img_dir: Path) -> list[dict]:
+    """The stability maps `sph validate` wrote beside the table (validation.stability): each PNG is
+    copied into the site with its cheapest stable setting (from the map's CSV)."""
+    maps = []
+    for png in sorted(src.glob("*.png")) if src.is_dir() else []:
+        img_dir.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(png, img_dir / png.name)
+        cheapest, counts = "—", ""
+        csv = png.with_suffix(".csv")
+        if csv.exists():
+            df = pd.read_csv(csv)
+            params = [c for c in df.columns if "." in c]
+            st = df["status"].astype(str)
+            counts = f"{int((st == 'stable').sum())} stable, {int((st != 'stable').sum())} unstable"
+            if "cheapest" in df and df["cheapest"].astype(bool).any():
+                row = df[df["cheapest"].astype(bool)].iloc[0]
+                cheapest = ", ".join(f"{p} = {row[p]}" for p in params)
+        maps.append(dict(src=f"img/stability/{png.name}", name=png.stem, cheapest=cheapest, counts=counts))
+    return maps
 
 
 def _nav(cases: list[str]) -> list[dict]:

@@ -51,7 +51,7 @@ TERM_SETS = {
     "pressure+viscosity": dict(density="continuity", density_diffusion="none", gravity="none"),
     "+gravity": dict(density="continuity", density_diffusion="none", gravity=[0.0, -9.81]),
     "+surface_tension": dict(density="continuity", density_diffusion="none", gravity=[0.0, -9.81],
-                             surface_tension="csf_morris_2000"),
+                             surface_tension="csf_lsq"),
 }
 
 
@@ -277,16 +277,24 @@ def main(argv=None):
     ap.add_argument("--json", help="write the results as JSON to this file")
     ap.add_argument("--quick", action="store_true", help="100k only, fewer repeats, no compile timing")
     ap.add_argument("--no-compile", action="store_true", help="skip the compile-time subprocesses")
+    ap.add_argument("--no-surface", action="store_true", help="skip the free-surface (marching cubes) benchmark")
     a = ap.parse_args(argv)
     kw = dict(n_fluid=(100_000,), blocks=3, steps=3, compile=False) if a.quick else {}
     if a.no_compile:
         kw["compile"] = False
     res = run_bench(**kw)
-    print(format_table(res))
+    print(format_table(res), flush=True)
+    out = {"solver": res}
+    if not a.no_surface:
+        from .surface.bench import run_bench as surface_bench
+
+        print("\nfree surface: HistoPyramid marching cubes vs VTK flying edges vs skimage", flush=True)
+        out["surface"] = surface_bench(sizes=(128, 256) if a.quick else (128, 256, 512),
+                                       particles=0 if a.quick else 1_000_000)
     if a.json:
-        os.makedirs(os.path.dirname(os.path.abspath(a.json)), exist_ok=True)
-        with open(a.json, "w") as f:
-            json.dump(res, f, indent=1)
+        from .io import write_json
+
+        write_json(a.json, out)
     return 0
 
 

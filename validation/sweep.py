@@ -204,6 +204,7 @@ def main_validate(argv=None):
     ap.add_argument("--no-foam", action="store_true", help="skip interFoam runs")
     ap.add_argument("--table", default=str(TABLE))
     ap.add_argument("--report", default=str(REPO / "reports" / "site"))
+    ap.add_argument("--no-stability", action="store_true", help="skip the stability maps")
     ap.add_argument("--scheduler", default=None, help="Dask scheduler address (see validation.distributed)")
     args = ap.parse_args(argv)
     known = {p.stem for p in CASES_DIR.glob("*.toml") if not p.stem.startswith("_") and ".gates" not in p.name}
@@ -239,6 +240,11 @@ def main_validate(argv=None):
     print(f"sph validate: {len(rows)} runs in {time.perf_counter() - t0:.0f} s, {n_new} new rows in {args.table}",
           file=sys.stderr)
     failed = summarise(rows)
+    if not args.no_stability:
+        from .stability import make_maps
+
+        print("sph validate: stability maps (cases/hard)", file=sys.stderr)
+        make_maps(Path(args.table).parent / "stability", quick=args.quick)
     from reports.build import build_report
 
     build_report(args.table, args.report)
