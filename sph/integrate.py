@@ -15,7 +15,7 @@ state, which for the acoustic pair (drho/dt ~ -div v, dv/dt ~ -grad p) is an exp
 grows without bound (measured here: kinetic energy x4 every 25 steps in a periodic box at CFL 0.25).
 
 Guard rails stop the run with `Unstable` (step, time, quantity, particle ids): a non-finite value, a
-fluid particle through a wall or out of the domain, dt below `dt_collapse` times the first dt, or
+fluid particle through a wall (its centre more than dx/4 past the wall face) or out of the domain, dt below `dt_collapse` times the first dt, or
 max |rho/rho0 - 1| above `max_density_error`.
 """
 import math
@@ -31,6 +31,7 @@ from .timestep import time_step
 
 
 VERLET_EULER_EVERY = 40
+WALL_TOLERANCE = 0.25  # dx: how far past a wall face a fluid particle centre may be before it "went through"
 
 
 class Unstable(RuntimeError):
@@ -187,6 +188,15 @@ class Simulation:
         self.periodic = np.zeros(3, dtype=np.bool_)
         self.periodic[: self.dim] = g["periodic"]
         self.length = self.hi - self.lo
+        # escape limits: a wall face allows WALL_TOLERANCE dx (a particle centre grazing the wall surface
+        # by a few microns has not gone through it; one a quarter spacing in has), an open face none
+        self.lo_escape, self.hi_escape = self.lo.copy(), self.hi.copy()
+        for face in g["walls"]:
+            k = "xyz".index(face[0])
+            if face[1] == "-":
+                self.lo_escape[k] -= WALL_TOLERANCE * scene.dx
+            else:
+                self.hi_escape[k] += WALL_TOLERANCE * scene.dx
         self.prm = params(scene)
         elo, ehi = extended_box(scene)
         self.grid = nb.make_grid(elo, ehi, self.prm[0], g["periodic"], self.dim)
@@ -312,7 +322,7 @@ class Simulation:
     def update_stats(self):
         P = self.P
         s = fluid_stats(P.pos, P.vel, self.acc, P.rho, P.mass, P.fl, self.scene["fluid"]["rho0"],
-                        self.lo, self.hi, self.periodic)
+                        self.lo_escape, self.hi_escape, self.periodic)
         keys = ("umax", "amax", "ekin", "momentum", "mass", "density_error", "i_density", "i_nonfinite",
                 "i_outside", "outside_axis")
         self.stats = dict(zip(keys, s))

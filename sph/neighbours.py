@@ -45,23 +45,11 @@ def make_grid(lo, hi, H, periodic, dim):
     return Grid(lo=lo3, cell=cell, ncell=ncell, periodic=per, length=length, dim=dim)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def cell_ids(pos, lo, cell, ncell):
     """Linear cell index cx + nx (cy + ny cz) of each particle; positions are clamped to the grid."""
-    dim, n = pos.shape
-    out = np.empty(n, dtype=np.int64)
-    for i in prange(n):
-        c = 0
-        stride = 1
-        for k in range(dim):
-            ck = int((pos[k, i] - lo[k]) / cell[k])
-            if ck < 0:
-                ck = 0
-            elif ck >= ncell[k]:
-                ck = ncell[k] - 1
-            c += ck * stride
-            stride *= ncell[k]
-        out[i] = c
+    out = np.empty(pos.shape[1], dtype=np.int64)
+    cell_ids_into(pos, lo, cell, ncell, out)
     return out
 
 
@@ -69,17 +57,9 @@ def cell_ids(pos, lo, cell, ncell):
 def counting_sort(cid, n_cells):
     """Stable counting sort: permutation `order` (sorted -> old index) and `start` (n_cells + 1)."""
     n = cid.shape[0]
-    start = np.zeros(n_cells + 1, dtype=np.int64)
-    for i in range(n):
-        start[cid[i] + 1] += 1
-    for c in range(n_cells):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
+    start = np.empty(n_cells + 1, dtype=np.int64)
     order = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        c = cid[i]
-        order[fill[c]] = i
-        fill[c] += 1
+    counting_sort_into(cid, np.ones(n), start, np.empty_like(start), np.empty_like(start), order)
     return order, start
 
 
@@ -145,22 +125,6 @@ def permute_state(order, pos, vel, vel_prev, rho, rho_prev, mass, tag, fl, ids,
         tag2[i] = tag[o]
         fl2[i] = fl[o]
         ids2[i] = ids[o]
-
-
-@njit(cache=True, parallel=True)
-def gather_rows(a, order, out):
-    """out[:, i] = a[:, order[i]] for a 2D (components, N) array."""
-    m, n = a.shape
-    for i in prange(n):
-        o = order[i]
-        for k in range(m):
-            out[k, i] = a[k, o]
-
-
-@njit(cache=True, parallel=True)
-def gather(a, order, out):
-    for i in prange(a.shape[0]):
-        out[i] = a[order[i]]
 
 
 @njit(inline="always", cache=True)

@@ -69,13 +69,12 @@ def test_expected_failure_through_the_cli(tmp_path):
     """`sph run` of the expected failure exits 3 and leaves summary.json (unstable) and last_good.vtp."""
     out = tmp_path / "inviscid"
     r = subprocess.run([sys.executable, "-m", "sph.cli", "run", str(HARD / "dam_break_inviscid.toml"),
-                        "--set", "numerics.resolution=10", "--out", str(out), "--quiet"],
+                        "--set", "numerics.resolution=20", "--out", str(out), "--quiet"],
                        cwd=REPO, env=ENV, capture_output=True, text=True, timeout=300)
     assert r.returncode == 3, r.stderr
-    assert "UNSTABLE" in r.stderr and "went through the wall x+" in r.stderr
+    assert "UNSTABLE" in r.stderr and "density error" in r.stderr
     summary = json.loads((out / "summary.json").read_text())
-    _assert_detected(summary, out, "escape")
-    assert summary["unstable"]["face"] == "x+"
+    _assert_detected(summary, out, "density_error")
 
 
 def test_droplet_with_too_low_c0_is_caught_by_the_density_guard(tmp_path):

@@ -17,7 +17,8 @@ threshold, reason) over the metrics of `StabilityMonitor`:
                      closer than 0.5 dx (pairing in the bulk, not an isolated pair in a spray)
 - min_wall_dx        min over outputs of the smallest fluid-wall particle distance / dx (wall penetration)
 - n_nonfinite        fluid particles with a NaN/inf position, velocity or density, over outputs
-- n_outside          fluid particles outside the domain on a non-periodic axis (through a wall), over outputs
+- n_outside          fluid particles outside the domain on a non-periodic axis (through a wall: more than dx/4
+                     past its face, as the guard rail), over outputs
 - spurious_velocity  max |u|/sqrt(g H) over outputs after `[setup] settle` s (H: fluid depth at t = 0)
 - pressure_noise     at t_end, RMS of fluid p about its linear fit in height / (rho0 g H)
 - profile_l2         at t_end, RMS of the row-averaged u(y) minus the Morris et al. series / its u_max
@@ -163,7 +164,7 @@ class StabilityMonitor:
         out = np.zeros(P.n, dtype=bool)
         for k in range(sim.dim):
             if not sim.periodic[k]:
-                out |= (P.pos[k] < sim.lo[k]) | (P.pos[k] > sim.hi[k])
+                out |= (P.pos[k] < sim.lo_escape[k]) | (P.pos[k] > sim.hi_escape[k])  # the guard rail's limits
         n_out = int((f & out).sum())
         # nearest neighbour of each fluid particle among all particles (periodic axes wrap)
         ok = finite
