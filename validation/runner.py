@@ -24,9 +24,14 @@ def runs_root():
     return Path(os.environ.get("SPH_RUNS_DIR", REPO / "runs"))
 
 
+# What can change an SPH run's result: the solver and the case analysis (not the sweep, the report,
+# the distribution or the OpenFOAM side, whose edits must not invalidate every cached run).
+RESULT_SOURCES = ("runner.py", "cases.py", "metrics.py", "analytic.py", "references.py", "gates.py")
+
+
 def solver_source_hash():
     h = hashlib.sha256()
-    for p in sorted((REPO / "sph").glob("*.py")) + sorted((REPO / "validation").glob("*.py")):
+    for p in sorted((REPO / "sph").glob("*.py")) + [REPO / "validation" / f for f in RESULT_SOURCES]:
         h.update(p.read_bytes())
     h.update((REPO / "sph" / "defaults.toml").read_bytes())
     return h.hexdigest()[:12]

@@ -7,6 +7,7 @@ gates, rows appended to `results/results.parquet` and the HTML report rebuilt. R
 processes (`--jobs`); a run whose inputs have not changed is read from its cache folder, not rerun.
 """
 import argparse
+import hashlib
 import json
 import math
 import os
@@ -117,7 +118,8 @@ def execute(job, out_root=None, threads=1):
         return run_interfoam(scene_path, job.resolution, out_root=None if out_root is None else
                              Path(out_root) / "openfoam", progress=False)
     except Exception as e:  # a failed run is a row that says so, never a missing row
-        return {"run_key": f"failed-{job.case}-{job.solver}-{job.resolution:g}", "case": job.case,
+        tag = hashlib.sha256(repr(job.settings).encode()).hexdigest()[:6]
+        return {"run_key": f"failed-{job.case}-{job.solver}-{job.resolution:g}-{tag}", "case": job.case,
                 "solver": job.solver, "settings": json.dumps(dict(job.settings), sort_keys=True),
                 "resolution": job.resolution, "n": 0, "steps": 0, "wall_time_s": time.perf_counter() - t0,
                 "compile_time_s": 0.0, "status": "failed", "status_reason": f"{type(e).__name__}: {e}",
@@ -141,9 +143,17 @@ def sweep_metrics(rows):
     foam = base[(base["solver"] == "interfoam") & (base["case"] == "dam_break_2d")]
     if not foam.empty:
         ref = foam.sort_values("resolution").iloc[-1]
-        fs = pd.read_csv(Path(ref["run_dir"]) / "series.csv")
+        ref_csv = Path(ref["run_dir"]) / "series.csv"
+        if not ref_csv.exists():  # a cluster run whose outputs stayed on a worker's disk
+            print(f"sph validate: m_front_rms_vs_interfoam not computed: {ref_csv} is not on this machine "
+                  "(use a shared runs/ folder with --scheduler)", file=sys.stderr)
+            return extra
+        fs = pd.read_csv(ref_csv)
         for _, r in base[(base["solver"] == "sph") & (base["case"] == "dam_break_2d")].iterrows():
-            ss = pd.read_csv(Path(r["run_dir"]) / "series.csv")
+            p = Path(r["run_dir"]) / "series.csv"
+            if not p.exists():
+                continue
+            ss = pd.read_csv(p)
             Tq = fs["T"][fs["T"] <= 3.0]
             v = rms(np.interp(Tq, ss["T"], ss["Z"]) - np.interp(Tq, fs["T"], fs["Z"]))
             extra[(r["run_key"], "m_front_rms_vs_interfoam")] = v
@@ -181,7 +191,7 @@ def append_rows(rows, table=TABLE):
     """Append rows whose run_key is not in the table yet; old rows stay (history across commits)."""
     table = Path(table)
     table.parent.mkdir(parents=True, exist_ok=True)
-    new = pd.DataFrame(rows)
+    new = pd.DataFrame(rows).drop_duplicates(["run_key", "timestamp"])
     if table.exists():
         old = pd.read_parquet(table)
         # the same run (same key, same timestamp) is never stored twice
@@ -206,6 +216,7 @@ def main_validate(argv=None):
     ap.add_argument("--report", default=str(REPO / "reports" / "site"))
     ap.add_argument("--no-stability", action="store_true", help="skip the stability maps")
     ap.add_argument("--scheduler", default=None, help="Dask scheduler address (see validation.distributed)")
+    ap.add_argument("--out-root", default=None, help="with --scheduler: runs folder on the workers (a shared path)")
     args = ap.parse_args(argv)
     known = {p.stem for p in CASES_DIR.glob("*.toml") if not p.stem.startswith("_") and ".gates" not in p.name}
     if args.cases:
@@ -225,14 +236,15 @@ def main_validate(argv=None):
             print(f"sph validate: interFoam runs SKIPPED: {why}", file=sys.stderr)
             with_foam = False
     jobs = plan_jobs(QUICK if args.quick else FULL, args.cases, with_foam)
-    est = sum(j.est_s for j in jobs) / args.jobs
+    est = sum(j.est_s for j in jobs) / (1 if args.scheduler else args.jobs)
+    where = "one worker (divide by the workers)" if args.scheduler else f"{args.jobs} process(es)"
     print(f"sph validate: {len(jobs)} runs ({'quick' if args.quick else 'full'}), expected about "
-          f"{est / 60:.0f} min on {args.jobs} process(es) if nothing is cached", file=sys.stderr)
+          f"{est / 60:.0f} min on {where} if nothing is cached", file=sys.stderr)
     t0 = time.perf_counter()
     if args.scheduler:
         from .distributed import run_on_cluster
 
-        rows = run_on_cluster(jobs, args.scheduler)
+        rows = run_on_cluster(jobs, args.scheduler, out_root=args.out_root)
     else:
         rows = run_local(jobs, args.jobs)
     rows = apply_sweep_metrics(rows, sweep_metrics(rows))
