@@ -1,7 +1,8 @@
 # sph-validate: every target depends on `setup`, which is idempotent (stamp files).
 SHELL := /bin/bash
-# Python 3.12: foamlib >= 1.8 needs it (pip picks 1.7.x on 3.11); numba 0.6x supports it.
-PYTHON ?= $(shell for p in python3.12 $(HOME)/.pyenv/versions/3.12*/bin/python3.12 python3.13 $(HOME)/.pyenv/versions/3.13*/bin/python3.13; do command -v $$p >/dev/null 2>&1 && { echo $$p; break; }; done)
+# Python 3.12: foamlib >= 1.8 needs it (pip picks 1.7.x on 3.11); numba 0.6x supports it. Each candidate
+# is run, not just found: a pyenv shim on PATH exists but fails when that version is not selected.
+PYTHON ?= $(shell for p in $(HOME)/.pyenv/versions/3.12*/bin/python3.12 python3.12 /usr/bin/python3.12 $(HOME)/.pyenv/versions/3.13*/bin/python3.13 python3.13; do $$p -c 'import sys; assert sys.version_info >= (3, 12)' >/dev/null 2>&1 && { echo $$p; break; }; done)
 VENV := .venv
 PY := $(VENV)/bin/python
 export OMP_WAIT_POLICY := passive
