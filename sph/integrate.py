@@ -61,13 +61,7 @@ def verlet_update(pos, vel, vel_prev, rho, rho_prev, acc, drho, fl, dt, euler, l
             continue
         for k in range(dim):
             v = vel[k, i]
-            x = pos[k, i] + dt * v + 0.5 * dt * dt * acc[k, i]
-            if periodic[k]:
-                if x < lo[k]:
-                    x += length[k]
-                elif x >= lo[k] + length[k]:
-                    x -= length[k]
-            pos[k, i] = x
+            pos[k, i] = _wrap(pos[k, i] + dt * v + 0.5 * dt * dt * acc[k, i], lo[k], length[k], periodic[k])
             vel[k, i] = (v if euler else vel_prev[k, i]) + (1.0 if euler else 2.0) * dt * acc[k, i]
             vel_prev[k, i] = v
         r = rho[i]
@@ -123,13 +117,7 @@ def drift(pos, vel, fl, dt, lo, length, periodic):
     for i in prange(n):
         if fl[i] > 0.0:
             for k in range(dim):
-                x = pos[k, i] + dt * vel[k, i]
-                if periodic[k]:
-                    if x < lo[k]:
-                        x += length[k]
-                    elif x >= lo[k] + length[k]:
-                        x -= length[k]
-                pos[k, i] = x
+                pos[k, i] = _wrap(pos[k, i] + dt * vel[k, i], lo[k], length[k], periodic[k])
 
 
 @njit(cache=True)
