@@ -12,8 +12,6 @@ A scene names its analysis (`[validation] analysis`); `analysis_for(scene)` retu
 - poiseuille: u(y) averaged over particles of one lattice row at each probe time and at t_end, beside
   the series solution.
 """
-import json
-
 import numpy as np
 import pandas as pd
 
@@ -130,7 +128,3 @@ def write_files(out_dir, files):
             write_csv(out_dir / name, obj)
         else:
             write_json(out_dir / name, obj)
-
-
-def dumps(obj):
-    return json.dumps(obj, sort_keys=True)
