@@ -2,16 +2,18 @@
 
 - Tait: p = B ((rho/rho0)^gamma - 1) + p_b, B = rho0 c0^2 / gamma (REFERENCES.md 4.3).
 - Ideal gas (linear): p = c0^2 (rho - rho0) + p_b, i.e. k = c0^2 (the lecture deck's p = k(rho - rho0)).
-Each has an inverse rho(p), used for wall densities (Adami et al. 2012) and hydrostatic initialisation.
+Each has an inverse rho(p), used for wall densities (Adami et al. 2012). The compiled step calls these
+(sph/step_template.py); sph/state.py applies the same inverse to arrays for the hydrostatic start.
 """
 from numba import njit
-
-EOS_CODES = {"tait": 0, "ideal_gas": 1}
-
 
 @njit(inline="always", cache=True)
 def tait(rho, rho0, c0, gamma, p_b):
     B = rho0 * c0 * c0 / gamma
+    if gamma == 7.0:
+        # (1 + e)^7 - 1 expanded: no pow, and no cancellation (pow(x, 7) - 1 loses ~1e-16 B)
+        e = rho / rho0 - 1.0
+        return B * (e * (7.0 + e * (21.0 + e * (35.0 + e * (35.0 + e * (21.0 + e * (7.0 + e))))))) + p_b
     return B * ((rho / rho0) ** gamma - 1.0) + p_b
 
 

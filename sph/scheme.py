@@ -70,7 +70,7 @@ def _source(cfg):
 
 def _solver_hash():
     h = hashlib.sha256()
-    for f in ("step_template.py", "kernels.py", "neighbours.py", "scheme.py"):
+    for f in ("step_template.py", "kernels.py", "eos.py", "neighbours.py", "scheme.py"):
         h.update((Path(__file__).parent / f).read_bytes())
     return h.hexdigest()[:12]
 

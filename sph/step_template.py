@@ -34,6 +34,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from sph.eos import ideal_gas, ideal_gas_inverse, tait, tait_inverse
 from sph.neighbours import min_image, wrap_cell
 
 # ==== CONFIG (replaced by sph.scheme) ====
@@ -79,27 +80,16 @@ I_DX, I_SHIFT, I_SHIFT_FS, I_DNORM = 20, 21, 22, 23
 
 @njit(inline="always")
 def _pressure(rho, prm):
-    rho0, c0, gamma, pb = prm[I_RHO0], prm[I_C0], prm[I_GAMMA], prm[I_PB]
     if EOS == 0:
-        B = rho0 * c0 * c0 / gamma
-        if gamma == 7.0:
-            # (1 + e)^7 - 1 expanded: no pow, and no cancellation (pow(x, 7) - 1 loses ~1e-16 B)
-            e = rho / rho0 - 1.0
-            return B * (e * (7.0 + e * (21.0 + e * (35.0 + e * (35.0 + e * (21.0 + e * (7.0 + e))))))) + pb
-        return B * ((rho / rho0) ** gamma - 1.0) + pb
-    return c0 * c0 * (rho - rho0) + pb
+        return tait(rho, prm[I_RHO0], prm[I_C0], prm[I_GAMMA], prm[I_PB])
+    return ideal_gas(rho, prm[I_RHO0], prm[I_C0], prm[I_GAMMA], prm[I_PB])
 
 
 @njit(inline="always")
 def _density(p, prm):
-    rho0, c0, gamma, pb = prm[I_RHO0], prm[I_C0], prm[I_GAMMA], prm[I_PB]
     if EOS == 0:
-        B = rho0 * c0 * c0 / gamma
-        x = (p - pb) / B + 1.0
-        if x < 1e-6:
-            x = 1e-6
-        return rho0 * x ** (1.0 / gamma)
-    return rho0 + (p - pb) / (c0 * c0)
+        return tait_inverse(p, prm[I_RHO0], prm[I_C0], prm[I_GAMMA], prm[I_PB])
+    return ideal_gas_inverse(p, prm[I_RHO0], prm[I_C0], prm[I_GAMMA], prm[I_PB])
 
 
 @njit(inline="always")
