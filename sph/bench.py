@@ -10,36 +10,35 @@ Wendland C2, h = 1.3 dx, Tait EOS, morris_1997 viscosity, gravity, Verlet. Two d
 
 Rates are *fluid* particle-steps per second of ``Simulation.step()`` (update + sort + evaluate + the
 guard-rail reductions), medians over blocks of steps after a warm-up, at 1 and 2 Numba threads.
+Particles are re-sorted when one has moved SKIN H / 2 since the last sort (sph.integrate.SKIN); the
+benchmark's steps start from rest and sort rarely, so each rate is also measured with a sort forced
+every step ("(sorted)"), the bound for a fast flow (a developed dam break sorts about every 5 steps).
+Candidates are the (i, j) the pair pass evaluates (half stencil, x windows), in contiguous runs.
 The cost per pair is the time of a step (and of the interactions pass) divided by the number of
 unordered pairs closer than the support radius with at least one fluid particle, counted once.
 Compile times are measured in subprocesses with empty cache directories (SPH_CACHE_DIR and
 NUMBA_CACHE_DIR, so nothing of sph's own kernels is reused either) and again with the same (now
-warm) directories. The machine is shared: set OMP_WAIT_POLICY=passive and
-NUMBA_THREADING_LAYER=workqueue (done here when unset), or spinning threads make 2 threads slower.
+warm) directories. Threads: GNU OpenMP with a short spin (sph/__init__.py sets the defaults).
 """
+import argparse
+import json
+import math
 import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
 
-os.environ.setdefault("OMP_WAIT_POLICY", "passive")
-os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
+import numba
+import numpy as np
+from numba import njit, prange
 
-import argparse  # noqa: E402
-import json  # noqa: E402
-import math  # noqa: E402
-import platform  # noqa: E402
-import statistics  # noqa: E402
-import subprocess  # noqa: E402
-import sys  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
-
-import numba  # noqa: E402
-import numpy as np  # noqa: E402
-from numba import njit, prange  # noqa: E402
-
-from .integrate import VERLET_EULER_EVERY, Simulation, verlet_update  # noqa: E402
-from .scene import scene_from_dict  # noqa: E402
-from .state import build_particles  # noqa: E402
-from .timestep import time_step  # noqa: E402
+from .integrate import VERLET_EULER_EVERY, Simulation, verlet_update
+from .scene import scene_from_dict
+from .state import build_particles
+from .timestep import time_step
 
 DX = 1e-3
 SETS = {
@@ -77,11 +76,9 @@ def tank_scene(n_fluid, physics):
 
 @njit(cache=True, parallel=True)
 def _count_pairs(pos, fl, start, lo, cell, ncell, H):
-    """Unordered pairs (i < j) with |r_ij| < H and at least one fluid particle, and the candidate
-    (i, j) tests of the 3x3 cells around each fluid i (what the gather loops examine)."""
+    """Unordered pairs (i < j) with |r_ij| < H and at least one fluid particle, counted once."""
     n = pos.shape[1]
     pairs = np.zeros(n, dtype=np.int64)
-    cand = np.zeros(n, dtype=np.int64)
     for i in prange(n):
         cx = min(max(int((pos[0, i] - lo[0]) / cell[0]), 0), ncell[0] - 1)
         cy = min(max(int((pos[1, i] - lo[1]) / cell[1]), 0), ncell[1] - 1)
@@ -95,15 +92,48 @@ def _count_pairs(pos, fl, start, lo, cell, ncell, H):
                     continue
                 k = x + ncell[0] * y
                 for j in range(start[k], start[k + 1]):
-                    if fl[i] > 0.0:
-                        cand[i] += 1
                     if j <= i or (fl[i] == 0.0 and fl[j] == 0.0):
                         continue
                     dx = pos[0, i] - pos[0, j]
                     dy = pos[1, i] - pos[1, j]
                     if dx * dx + dy * dy < H * H:
                         pairs[i] += 1
-    return pairs.sum(), cand.sum()
+    return pairs.sum()
+
+
+def _candidates(sim):
+    """Candidates (i, j) the pair pass evaluates (half stencil, x windows of half-width H + 2 disp) and
+    the number of contiguous runs they come in, for the current cells; 2D, x not periodic."""
+    frun = sim.mod._frun
+
+    @njit
+    def count(px, start, ncell, wx):
+        tot = 0
+        runs = 0
+        nx = ncell[0]
+        for c in range(start.shape[0] - 1):
+            cx = c % nx
+            cy = c // nx
+            wlo = np.zeros(2, np.int64)
+            whi = np.zeros(2, np.int64)
+            for i in range(start[c], start[c + 1]):
+                for row in range(2):
+                    j0, j1 = frun(row, 0, i, c, cx, cy, 0, start, ncell)
+                    lo = j0
+                    if row > 0:
+                        lo = max(wlo[row], j0)
+                        while lo < j1 and px[lo] <= px[i] - wx:
+                            lo += 1
+                        wlo[row] = lo
+                    hi = max(whi[row], lo)
+                    while hi < j1 and px[hi] < px[i] + wx:
+                        hi += 1
+                    whi[row] = hi
+                    tot += hi - lo
+                    runs += hi > lo
+        return tot, runs
+
+    return count(sim.P.pos[0], sim.start, sim.grid.ncell, sim.prm[0] + 2.0 * sim.disp)
 
 
 def _prepared(scene, particles=None):
@@ -191,6 +221,7 @@ def run_bench(n_fluid=(50_000, 100_000), threads=(1, 2), blocks=5, steps=5, comp
     res = {"machine": {"python": sys.version.split()[0], "numba": numba.__version__, "numpy": np.__version__,
                        "cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
                        "numba_threads_max": max_threads, "threading_layer": os.environ.get("NUMBA_THREADING_LAYER"),
+                       "gomp_spincount": os.environ.get("GOMP_SPINCOUNT"),
                        "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY"),
                        "loadavg_at_start": os.getloadavg()},
            "method": {"blocks": blocks, "steps_per_block": steps, "statistic": "median over blocks",
@@ -204,21 +235,30 @@ def run_bench(n_fluid=(50_000, 100_000), threads=(1, 2), blocks=5, steps=5, comp
                 sim = _prepared(scene)
                 nf, nt = sim.P.n_fluid, sim.P.n
                 G = sim.grid
-                npair, ncand = _count_pairs(sim.P.pos, sim.P.fl, sim.start, G.lo, G.cell, G.ncell, sim.prm[0])
+                npair = _count_pairs(sim.P.pos, sim.P.fl, sim.start, G.lo, G.cell, G.ncell, sim.prm[0])
+                ncand, nruns = _candidates(sim)
                 case = {"n_fluid_target": n, "set": set_name, "n_fluid": nf, "n_total": nt,
                         "n_wall": nt - nf, "pairs": int(npair), "candidates": int(ncand),
-                        "pairs_per_fluid": npair / nf, "candidates_per_fluid": ncand / nf, "threads": {}}
+                        "pairs_per_fluid": npair / nf, "candidates_per_particle": ncand / nt,
+                        "runs_per_particle": nruns / nt, "threads": {}}
                 for th in threads:
+                    s0, k0 = sim.sorts, sim.steps
                     med, per = _step_rate(sim, th, blocks, steps)
+                    sorts = (sim.sorts - s0) / (sim.steps - k0)
+                    sim.resort_always = True
+                    med_sort, _ = _step_rate(sim, th, blocks, steps)
+                    sim.resort_always = False
                     prof = _stage_profile(sim, th, steps)
                     case["threads"][str(th)] = {
                         "step_s": med, "step_s_blocks": per, "rate": nf / med,
                         "step_s_best": min(per), "rate_best_block": nf / min(per),
                         "ns_per_pair_step": med / npair * 1e9,
                         "ns_per_pair_interactions": prof["interactions"] / npair * 1e9,
-                        "stages_s": prof}
+                        "sorts_per_step": sorts, "step_s_sort_every_step": med_sort,
+                        "rate_sort_every_step": nf / med_sort, "stages_s": prof}
                     log(f"  {set_name:10s} n_fluid={nf:7d} threads={th}: {nf / med / 1e6:6.2f} M particle-steps/s"
-                        f"  ({med * 1e3:.2f} ms/step)")
+                        f"  ({med * 1e3:.2f} ms/step, {sorts:.2f} sorts/step); sorting every step "
+                        f"{nf / med_sort / 1e6:.2f} M/s")
                 res["cases"].append(case)
         # the cost of each term, on the same particles (the largest case), 2 threads (or the most available)
         th = max(threads)
@@ -245,17 +285,20 @@ def run_bench(n_fluid=(50_000, 100_000), threads=(1, 2), blocks=5, steps=5, comp
 def format_table(res):
     lines = []
     stages = ["update", "sort", "density_eos", "walls", "normals", "interactions", "stats"]
-    lines.append(f"{'case':<22}{'thr':>4}{'M p-steps/s':>12}{'ms/step':>9}{'ns/pair':>9}{'ns/pair int':>12}  "
+    lines.append(f"{'case':<22}{'thr':>4}{'M p-steps/s':>12}{'(sorted)':>10}{'ms/step':>9}{'ns/pair':>9}{'ns/pair int':>12}  "
                  + " ".join(f"{s[:6]:>6}" for s in stages) + "  (ms)")
     for c in res["cases"]:
         for th, r in c["threads"].items():
             name = f"{c['set']} {c['n_fluid'] // 1000}k"
-            lines.append(f"{name:<22}{th:>4}{r['rate'] / 1e6:>12.2f}{r['step_s'] * 1e3:>9.2f}"
+            lines.append(f"{name:<22}{th:>4}{r['rate'] / 1e6:>12.2f}{r['rate_sort_every_step'] / 1e6:>10.2f}"
+                         f"{r['step_s'] * 1e3:>9.2f}"
                          f"{r['ns_per_pair_step']:>9.2f}{r['ns_per_pair_interactions']:>12.2f}  "
                          + " ".join(f"{r['stages_s'].get(s, 0.0) * 1e3:>6.2f}" for s in stages))
     for c in res["cases"][:2]:
+        sorts = ", ".join(f"{r['sorts_per_step']:.2f}" for r in c["threads"].values())
         lines.append(f"  {c['set']} {c['n_fluid']}: {c['n_wall']} wall particles, {c['pairs_per_fluid']:.1f} pairs "
-                     f"and {c['candidates_per_fluid']:.1f} candidates per fluid particle")
+                     f"per fluid particle; the pair pass evaluates {c['candidates_per_particle']:.1f} candidates "
+                     f"per particle in {c['runs_per_particle']:.2f} runs; sorts per step {sorts}")
     t = res["terms"]
     if t:
         lines.append(f"terms ({t['n_fluid']} fluid, {t['threads']} threads, same particles):")

@@ -32,6 +32,11 @@ from .timestep import time_step
 
 VERLET_EULER_EVERY = 40
 WALL_TOLERANCE = 0.25  # dx: how far past a wall face a fluid particle centre may be before it "went through"
+# Neighbour cells are (1 + SKIN) H wide, so the cells built at one sort stay valid until some particle has
+# moved SKIN H / 2 (a pair closer than H now was closer than (1 + SKIN) H then): particles are re-sorted
+# only then, typically every few steps (the count is in Simulation.sorts). 0.1 costs ~20 % more
+# candidates in the pair pass and saves most sorts (sph.bench).
+SKIN = 0.1
 
 
 class Unstable(RuntimeError):
@@ -120,46 +125,108 @@ def drift(pos, vel, fl, dt, lo, length, periodic):
                 pos[k, i] = _wrap(pos[k, i] + dt * vel[k, i], lo[k], length[k], periodic[k])
 
 
-@njit(cache=True)
+NCHUNK = 64  # blocks of the parallel reductions (a fixed number: the sums do not depend on the threads)
+
+
+@njit(cache=True, parallel=True)
 def fluid_stats(pos, vel, acc, rho, mass, fl, rho0, lo, hi, periodic):
     """Reductions over fluid particles: umax, amax, ekin, momentum (3), mass, max |rho/rho0 - 1|,
-    index of the worst density, first non-finite index, first index outside the domain, its axis."""
+    index of the worst density, first non-finite index, first index outside the domain, its axis.
+    In NCHUNK blocks in parallel, then over the blocks in order."""
     dim, n = pos.shape
-    umax = 0.0
-    amax = 0.0
-    ekin = 0.0
-    mom = np.zeros(3)
-    mtot = 0.0
-    derr = 0.0
-    iderr = -1
-    bad = -1
-    out = -1
-    out_axis = -1
-    for i in range(n):
-        if fl[i] == 0.0:
-            continue
-        u2 = 0.0
-        a2 = 0.0
-        finite = math.isfinite(rho[i])
-        for k in range(dim):
-            u2 += vel[k, i] * vel[k, i]
-            a2 += acc[k, i] * acc[k, i]
-            mom[k] += mass[i] * vel[k, i]
-            finite = finite and math.isfinite(pos[k, i]) and math.isfinite(vel[k, i])
-            if out < 0 and not periodic[k] and (pos[k, i] < lo[k] or pos[k, i] > hi[k]):
-                out = i
-                out_axis = k
-        if not finite and bad < 0:
-            bad = i
-        umax = max(umax, math.sqrt(u2))
-        amax = max(amax, math.sqrt(a2))
-        ekin += 0.5 * mass[i] * u2
-        mtot += mass[i]
-        e = abs(rho[i] / rho0 - 1.0)
-        if e > derr:
-            derr = e
-            iderr = i
-    return umax, amax, ekin, mom, mtot, derr, iderr, bad, out, out_axis
+    nc = max(min(NCHUNK, n), 1)
+    R = np.zeros((nc, 8))      # umax, amax, ekin, momentum (3), mass, derr
+    I = np.full((nc, 4), -1)   # iderr, bad, out, out_axis
+    for t in prange(nc):
+        umax = 0.0
+        amax = 0.0
+        ekin = 0.0
+        mx = 0.0
+        my = 0.0
+        mz = 0.0
+        mtot = 0.0
+        derr = 0.0
+        iderr = -1
+        bad = -1
+        out = -1
+        out_axis = -1
+        for i in range(t * n // nc, (t + 1) * n // nc):
+            if fl[i] == 0.0:
+                continue
+            u2 = 0.0
+            a2 = 0.0
+            finite = math.isfinite(rho[i])
+            for k in range(dim):
+                u2 += vel[k, i] * vel[k, i]
+                a2 += acc[k, i] * acc[k, i]
+                finite = finite and math.isfinite(pos[k, i]) and math.isfinite(vel[k, i])
+                if out < 0 and not periodic[k] and (pos[k, i] < lo[k] or pos[k, i] > hi[k]):
+                    out = i
+                    out_axis = k
+            mx += mass[i] * vel[0, i]
+            my += mass[i] * vel[1, i]
+            if dim == 3:
+                mz += mass[i] * vel[2, i]
+            if not finite and bad < 0:
+                bad = i
+            umax = max(umax, math.sqrt(u2))
+            amax = max(amax, math.sqrt(a2))
+            ekin += 0.5 * mass[i] * u2
+            mtot += mass[i]
+            e = abs(rho[i] / rho0 - 1.0)
+            if e > derr:
+                derr = e
+                iderr = i
+        R[t, 0] = umax
+        R[t, 1] = amax
+        R[t, 2] = ekin
+        R[t, 3] = mx
+        R[t, 4] = my
+        R[t, 5] = mz
+        R[t, 6] = mtot
+        R[t, 7] = derr
+        I[t, 0] = iderr
+        I[t, 1] = bad
+        I[t, 2] = out
+        I[t, 3] = out_axis
+    # combine the blocks in order (new names: a variable of the prange body reused after the loop
+    # confuses Numba's reduction analysis)
+    r = np.zeros(8)
+    idx = np.full(4, -1)
+    for b in range(nc):
+        r[0] = max(r[0], R[b, 0])
+        r[1] = max(r[1], R[b, 1])
+        for q in range(2, 7):
+            r[q] += R[b, q]
+        if R[b, 7] > r[7]:
+            r[7] = R[b, 7]
+            idx[0] = I[b, 0]
+        if idx[1] < 0:
+            idx[1] = I[b, 1]
+        if idx[2] < 0 and I[b, 2] >= 0:
+            idx[2] = I[b, 2]
+            idx[3] = I[b, 3]
+    return r[0], r[1], r[2], r[3:6].copy(), r[6], r[7], idx[0], idx[1], idx[2], idx[3]
+
+
+@njit(cache=True, parallel=True)
+def max_displacement(pos, pos_ref, fl, length, periodic):
+    """max over fluid particles of |x - x_ref| (minimum image on periodic axes): how far any particle
+    moved since the cells were built."""
+    dim, n = pos.shape
+    nc = max(min(NCHUNK, n), 1)
+    d2 = np.zeros(nc)
+    for t in prange(nc):
+        m = 0.0
+        for i in range(t * n // nc, (t + 1) * n // nc):
+            if fl[i] > 0.0:
+                s = 0.0
+                for k in range(dim):
+                    d = nb.min_image(pos[k, i] - pos_ref[k, i], length[k], periodic[k])
+                    s += d * d
+                m = max(m, s)
+        d2[t] = m
+    return math.sqrt(d2.max())
 
 
 class Simulation:
@@ -187,7 +254,16 @@ class Simulation:
                 self.hi_escape[k] += WALL_TOLERANCE * scene.dx
         self.prm = params(scene)
         elo, ehi = extended_box(scene)
-        self.grid = nb.make_grid(elo, ehi, self.prm[0], g["periodic"], self.dim)
+        self.grid = nb.make_grid(elo, ehi, self.prm[0] * (1.0 + SKIN), g["periodic"], self.dim)
+        # how far the cells let a particle move before a re-sort: an axis of one cell (no periodic
+        # neighbour) holds every pair whatever the motion
+        G = self.grid
+        spans = [G.cell[k] for k in range(self.dim) if G.ncell[k] > 1]
+        self.margin = min(spans) - self.prm[0] if spans else math.inf
+        self.pos_ref = None  # positions at the last sort
+        self.disp = 0.0      # max displacement since then
+        self.sorts = 0
+        self.resort_always = False  # sort every step anyway (sph.bench: the cost of sorting)
         self._check_inside()
         t0 = time.perf_counter()
         self.mod = build_step(scene)
@@ -245,17 +321,24 @@ class Simulation:
         self._buf = b
         return b
 
-    def sort(self):
-        """Reorder the particles by cell (stable counting sort) into the spare buffers, then swap them in.
+    def sort(self, keys=None):
+        """Reorder the particles by cell (stable counting sort, then by x within each cell) into the
+        spare buffers, swap them in, and keep the sorted positions as the reference of the displacement.
 
+        keys: positions to sort by (default the current ones); a restored checkpoint passes its
+        reference positions, which rebuilds the cells of the interrupted run without reordering.
         Only the state is permuted: p, acc, drho, nhat, nmag, shift are outputs that evaluate() rewrites
         for every particle. Arrays taken from P before a sort are reused by the sort after the next one;
         copy them to keep them."""
         P, G = self.P, self.grid
         b = self._buffers()
-        nb.cell_ids_into(P.pos, G.lo, G.cell, G.ncell, b["cid"])
+        fresh = keys is None
+        keys = P.pos if fresh else keys
+        nb.cell_ids_into(keys, G.lo, G.cell, G.ncell, b["cid"])
         most = nb.counting_sort_into(b["cid"], P.fl, b["start"], b["fstart"], b["fill"], b["order"])
+        nb.sort_cells_by_x(b["order"], b["start"], keys)
         self.cap = max(1, (27 if self.dim == 3 else 9) * most)
+        ref = keys[:, b["order"]]
         state = self._state()
         nb.permute_state(b["order"], *state, *b["spare"])
         for k, a in zip(self._PERMUTED, b["spare"]):
@@ -263,16 +346,32 @@ class Simulation:
         b["spare"] = state
         self.start = b["start"]
         self.fstart = b["fstart"]
+        self.strips = nb.strips(self.start, G.ncell, self.dim, bool(G.periodic[self.dim - 1]), nb.N_STRIPS)
+        self.pos_ref = ref
+        self.disp = 0.0 if fresh else max_displacement(P.pos, ref, P.fl, G.length, G.periodic)
+        self.sorts += 1
+
+    def update_cells(self):
+        """Sort when the cells are missing or some particle moved (1 + SKIN) H - H over 2 since the last
+        sort; otherwise keep the cells and record the displacement (the pair pass widens its x windows
+        by twice it)."""
+        P, G = self.P, self.grid
+        if self.start is None:
+            self.sort(self.pos_ref)  # None: a new run; else a restored checkpoint
+            return
+        self.disp = max_displacement(P.pos, self.pos_ref, P.fl, G.length, G.periodic)
+        if self.resort_always or 2.0 * self.disp >= self.margin:
+            self.sort()
 
     def evaluate(self, timings=None):
-        """Sort by cell, then density (summation), EOS, walls, normals, forces: fills acc, drho.
+        """Cells (update_cells), then density (summation), EOS, walls, normals, forces: fills acc, drho.
 
         `timings`: a dict to which the seconds of each stage are added (sph.bench's profile)."""
         P, G, m, prm = self.P, self.grid, self.mod, self.prm
         clock = time.perf_counter if timings is not None else None
         if clock:
             t0 = clock()
-        self.sort()
+        self.update_cells()
         if clock:
             t1 = clock()
             timings["sort"] = timings.get("sort", 0.0) + t1 - t0
@@ -301,8 +400,12 @@ class Simulation:
             t1 = clock()
             timings["normals"] = timings.get("normals", 0.0) + t1 - t0
             t0 = t1
-        m.interactions(P.pos, P.vel, P.rho, prr, irho, P.mass, P.fl, self.nhat, self.nmag, wsurf, *cells,
-                       self.cap, prm, self.acc, self.drho)
+        m.init_rates(P.fl, prm, self.acc, self.drho)
+        m.pair_rates(P.pos, P.vel, P.rho, prr, irho, P.mass, P.fl, self.start, G.ncell, self.strips, prm,
+                     self.prm[0] + 2.0 * self.disp, self.acc, self.drho)
+        if self.has_st:
+            m.surface_forces(P.pos, P.rho, irho, P.mass, P.fl, self.nhat, self.nmag, wsurf, *cells, self.cap,
+                             prm, self.acc)
         if clock:
             timings["interactions"] = timings.get("interactions", 0.0) + clock() - t0
 

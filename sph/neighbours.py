@@ -1,9 +1,12 @@
-"""Uniform cell grid for neighbour search: cell = support radius H, counting sort, periodic axes.
+"""Uniform cell grid for neighbour search: cells of at least the support radius H, counting sort,
+periodic axes.
 
-Particles are reordered by cell every step (counting sort, O(N)), so that the particles of a cell are
-contiguous in memory and the pair loops of `sph.scheme` read neighbours in order. A particle's
-neighbours lie in the 3^d cells around its own; on a periodic axis the cell index wraps and the pair
-distance takes the minimum image.
+Particles are reordered by cell (counting sort, O(N)) and by x within each cell, so that the particles
+of a cell are contiguous in memory, a row of cells is sorted by x, and the pair loops of
+`sph.step_template` read neighbours in order. A particle's neighbours lie in the 3^d cells around its
+own; on a periodic axis the cell index wraps and the pair distance takes the minimum image.
+`sph.integrate.Simulation` makes the cells (1 + SKIN) H wide and re-sorts only when a particle has moved
+SKIN H / 2 since the last sort.
 """
 from dataclasses import dataclass
 
@@ -109,6 +112,23 @@ def counting_sort_into(cid, fl, start, fstart, fill, order):
 
 
 @njit(cache=True, parallel=True)
+def sort_cells_by_x(order, start, pos):
+    """Within each cell, order its particles by x (insertion sort of `order`, stable; the particles of
+    the last step's order are nearly sorted, so this is O(N)). A row of cells is then sorted by x as a
+    whole, and the pair pass cuts each run of candidates to the window |x_j - x_i| < H."""
+    n_cells = start.shape[0] - 1
+    for c in prange(n_cells):
+        for k in range(start[c] + 1, start[c + 1]):
+            o = order[k]
+            x = pos[0, o]
+            m = k - 1
+            while m >= start[c] and pos[0, order[m]] > x:
+                order[m + 1] = order[m]
+                m -= 1
+            order[m + 1] = o
+
+
+@njit(cache=True, parallel=True)
 def permute_state(order, pos, vel, vel_prev, rho, rho_prev, mass, tag, fl, ids,
                   pos2, vel2, vel_prev2, rho2, rho_prev2, mass2, tag2, fl2, ids2):
     """x2[..., i] = x[..., order[i]] for the particle state, in one pass."""
@@ -125,6 +145,36 @@ def permute_state(order, pos, vel, vel_prev, rho, rho_prev, mass, tag, fl, ids,
         tag2[i] = tag[o]
         fl2[i] = fl[o]
         ids2[i] = ids[o]
+
+
+N_STRIPS = 32  # strips of the pair-symmetric pass (sph.step_template.pair_rates), 2 phases of 16
+
+
+@njit(cache=True)
+def strips(start, ncell, dim, periodic_slow, target):
+    """Cell boundaries of about `target` strips of whole rows of the slowest axis (y in 2D, z in 3D) with
+    equal particle counts, for the two-phase pair-symmetric pass. Every strip has at least one row (an
+    empty strip would put its two neighbours, which write into each other's first row, in one phase),
+    and on a periodic slowest axis their number is even (the last strip writes into the first) or 1."""
+    nslow = ncell[dim - 1]
+    row = 1
+    for k in range(dim - 1):
+        row *= ncell[k]
+    ns = max(min(target, nslow), 1)
+    if periodic_slow and ns % 2 == 1:
+        ns = max(ns - 1, 1)
+    n = start[-1]
+    out = np.empty(ns + 1, dtype=np.int64)
+    out[0] = 0
+    r = 0
+    for k in range(1, ns):
+        goal = (k * n) // ns
+        r = max(r + 1, 1)
+        while r < nslow - (ns - k) and start[r * row] < goal:
+            r += 1
+        out[k] = r * row
+    out[ns] = nslow * row
+    return out
 
 
 @njit(inline="always", cache=True)

@@ -393,25 +393,110 @@ def colour_normals(pos, mass, rho, irho, fl, start, lo, cell, ncell, cap, prm, n
                     shift[2, i] = sz
 
 
+
+@njit(cache=True, parallel=True)
+def init_rates(fl, prm, acc, drho):
+    """acc = gravity + body force for fluid particles, 0 for walls; drho = 0: the pair pass adds to these."""
+    gx, gy, gz = prm[I_G], prm[I_G + 1], prm[I_G + 2]
+    fx, fy, fz = prm[I_F], prm[I_F + 1], prm[I_F + 2]
+    for i in prange(fl.shape[0]):
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        if fl[i] > 0.0:
+            if GRAVITY:
+                ax += gx
+                ay += gy
+                az += gz
+            if BODY:
+                ax += fx
+                ay += fy
+                az += fz
+        acc[0, i] = ax
+        acc[1, i] = ay
+        if DIM == 3:
+            acc[2, i] = az
+        drho[i] = 0.0
+
+
+NFROW = 5 if DIM == 3 else 2  # rows of cells of the half stencil (see _frun)
+
+
+@njit(inline="always")
+def _frun(row, sx, i, c, cx, cy, cz, start, ncell):
+    """Particles [j0, j1) of the sx-th run of row `row` of the half stencil of particle i in cell c.
+
+    The half stencil holds each unordered pair of neighbouring cells once: row 0 is the own cell after i
+    and the cell x+1; the other rows are the cells x-1..x+1 of the rows (y+1, z) and, in 3D, (y-1..y+1,
+    z+1). Those cells are adjacent in memory (cells are numbered x fastest), so a run is one contiguous
+    range of particles, unless x wraps periodically: then runs of one cell."""
+    nx = ncell[0]
+    if row == 0:
+        if sx == 0:
+            return i + 1, start[c + 2] if cx + 1 < nx else start[c + 1]
+        if PX and sx == 1 and cx + 1 == nx:
+            return start[c - cx], start[c - cx + 1]
+        return 0, 0
+    oy = 1
+    oz = 0
+    if DIM == 3 and row > 1:
+        oy = row - 3
+        oz = 1
+    y = wrap_cell(cy + oy, ncell[1], PY)
+    z = 0
+    if DIM == 3:
+        z = wrap_cell(cz + oz, ncell[2], PZ)
+    if y < 0 or z < 0:
+        return 0, 0
+    base = nx * (y + ncell[1] * z)
+    if not PX or (cx >= 1 and cx <= nx - 2):
+        if sx > 0:
+            return 0, 0
+        return start[base + max(cx - 1, 0)], start[base + min(cx + 1, nx - 1) + 1]
+    x = wrap_cell(cx + sx - 1, nx, PX)
+    return start[base + x], start[base + x + 1]
+
+
+@njit(inline="always")
+def _grad_masked(r, q, cg, H):
+    """F = W'(r)/r, and 0 for r >= H without a branch (Wendland: t = max(1 - q, 0))."""
+    if GRAD_WENDLAND:
+        t = max(1.0 - q, 0.0)
+        return (-20.0 * cg / H) * (t * t * t)
+    return cg * G_DF(q) / r
+
+
 @njit(cache=True, parallel=True, fastmath=PAIR_MATH)
-def interactions(pos, vel, rho, prr, irho, mass, fl, nhat, nmag, wsurf, start, lo, cell, ncell, cap, prm,
-                 acc, drho):
-    """Acceleration and density rate of every fluid particle: one fused pass over its neighbours
-    (walls get 0). prr = p / rho^2, irho = 1 / rho, wsurf = surface weight (colour_normals)."""
+def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx, acc, drho):
+    """Pressure, viscosity, artificial viscosity, continuity and density diffusion: each pair once.
+
+    Pair-symmetric: the pair (i, j) is evaluated once, from the half stencil of i (see _frun), and its
+    terms are added to i and, with the mass m_i in place of m_j and the sign of r_ij reversed, to j
+    (the equations in the module docstring are symmetric or antisymmetric in i, j; the δ-SPH term
+    takes its hydrostatic correction for each side). Fluid particles get the sum; walls get nothing
+    (their acc and drho stay 0). The candidates of a run are contiguous in memory and every term
+    carries the factor F_ij, which is 0 beyond the support, so the inner loop has no branch and
+    vectorises, including the updates of j.
+
+    The cells may be a few steps old (sph.integrate.SKIN): cells of (1 + SKIN) H hold every pair
+    while no particle has moved SKIN H / 2, and the x windows are widened to wx = H + 2 (max
+    displacement since the sort), as a row's order by x may be that much out of date.
+
+    Races: pairs write to the cells of i's row (y in 2D, z in 3D) and the next one. `strips` (cell
+    boundaries of whole rows, sph.neighbours.strips) are processed even ones in parallel, then odd ones:
+    two strips of one phase never write to the same particle. The strips depend on the particles only,
+    so the sums are the same for any number of threads. acc, drho come in from init_rates."""
     H = prm[I_H]
     h = prm[I_h]
-    H2 = H * H
+    iH = 1.0 / H
     L = prm[I_L:I_L + 3]
     eta2 = 0.01 * h * h
     c0 = prm[I_C0]
     nu = prm[I_NU]
     alpha = prm[I_ALPHA]
     ddiff = 2.0 * prm[I_DELTA] * h * c0
-    sigma = prm[I_SIGMA]
-    cw = SW / H ** DIM
     cg = SG / H ** (DIM + 1)
     cl = SL / H ** (DIM + 2)
-    clw = SW / H ** (DIM + 2)
     rho0 = prm[I_RHO0]
     B = rho0 * c0 * c0 / prm[I_GAMMA]
     inv_B = 1.0 / B
@@ -419,46 +504,201 @@ def interactions(pos, vel, rho, prr, irho, mass, fl, nhat, nmag, wsurf, start, l
     a = 1.0 / prm[I_GAMMA]
     c2, c3, c4, c5, c6 = (a - 1.0) / 2.0, (a - 2.0) / 3.0, (a - 3.0) / 4.0, (a - 4.0) / 5.0, (a - 5.0) / 6.0
     gx, gy, gz = prm[I_G], prm[I_G + 1], prm[I_G + 2]
+    nx = ncell[0]
+    ny = ncell[1]
+    ns = strips.shape[0] - 1
+    ax_ = acc[0]
+    ay_ = acc[1]
+    az_ = acc[DIM - 1]
+    px = pos[0]
+    py = pos[1]
+    pz = pos[DIM - 1]
+    vx = vel[0]
+    vy = vel[1]
+    vz = vel[DIM - 1]
+    for phase in range(2):
+        for s2 in prange((ns - phase + 1) // 2):
+            s = 2 * s2 + phase
+            wlo = np.zeros(NFROW, dtype=np.int64)  # window of each row of the half stencil
+            whi = np.zeros(NFROW, dtype=np.int64)
+            for c in range(strips[s], strips[s + 1]):
+                if start[c + 1] == start[c]:
+                    continue
+                cx = c % nx
+                cy = (c // nx) % ny
+                cz = c // (nx * ny) if DIM == 3 else 0
+                wlo[:] = 0
+                whi[:] = 0
+                for i in range(start[c], start[c + 1]):
+                    xi = px[i]
+                    yi = py[i]
+                    zi = pz[i] if DIM == 3 else 0.0
+                    fi = fl[i]
+                    ui = vx[i]
+                    vi = vy[i]
+                    wi = vz[i] if DIM == 3 else 0.0
+                    uci = fi * ui  # velocity of i in the continuity equation (walls: 0)
+                    vci = fi * vi
+                    wci = fi * wi
+                    rhoi = rho[i]
+                    irhoi = irho[i]
+                    pri = prr[i]
+                    mi = mass[i]
+                    ax = 0.0
+                    ay = 0.0
+                    az = 0.0
+                    dr = 0.0
+                    nbig = 0
+                    for row in range(NFROW):
+                        for sx in range(NSX):
+                            j0, j1 = _frun(row, sx, i, c, cx, cy, cz, start, ncell)
+                            if not PX:
+                                # rows were sorted by x at the last sort (sph.neighbours.sort_cells_by_x):
+                                # keep the window |x_j - x_i| < wx of the run, wx = H + 2 (max displacement
+                                # since), which holds every neighbour; i moves right, so do its ends
+                                lo = j0
+                                if row > 0:
+                                    lo = max(wlo[row], j0)
+                                    while lo < j1 and px[lo] <= xi - wx:
+                                        lo += 1
+                                    wlo[row] = lo
+                                hi = max(whi[row], lo)
+                                while hi < j1 and px[hi] < xi + wx:
+                                    hi += 1
+                                whi[row] = hi
+                                j0 = lo
+                                j1 = hi
+                            for jj in range(j1 - j0):
+                                # an unsigned index: no negative-index wrap, so the loads and the updates
+                                # of j are contiguous and the loop vectorises
+                                j = np.uint64(j0) + np.uint64(jj)
+                                dx = min_image(xi - px[j], L[0], PX)
+                                dy = min_image(yi - py[j], L[1], PY)
+                                dz = 0.0
+                                if DIM == 3:
+                                    dz = min_image(zi - pz[j], L[2], PZ)
+                                r2 = dx * dx + dy * dy + dz * dz
+                                r = math.sqrt(r2)
+                                q = r * iH
+                                F = _grad_masked(r, q, cg, H)
+                                mj = mass[j]
+                                fj = fl[j]
+                                uj = vx[j]
+                                vj = vy[j]
+                                wj = vz[j] if DIM == 3 else 0.0
+                                # pressure: a_i = -m_j F (p_i/rho_i^2 + p_j/rho_j^2) r_ij, a_j = -(m_i/m_j) of it
+                                fp = -F * (pri + prr[j])
+                                gxp = fp * dx
+                                gyp = fp * dy
+                                gzp = fp * dz
+                                vr = (uci - fj * uj) * dx + (vci - fj * vj) * dy + (wci - fj * wj) * dz
+                                if ART_VISC or VISC == MORRIS:
+                                    ie = 1.0 / (r2 + eta2)
+                                if ART_VISC:
+                                    mu = h * min(vr, 0.0) * ie
+                                    fa = F * alpha * c0 * mu * 2.0 / (rhoi + rho[j])
+                                    gxp += fa * dx
+                                    gyp += fa * dy
+                                    gzp += fa * dz
+                                # viscosity. Morris: a_i = m_j cv (v_i - v_j), a_j = -m_i cv (v_i - v_j);
+                                # Mueller: a_i = nu lap W_ij V_j (v_j - v_i), a_j = nu lap W_ij V_i (v_i - v_j)
+                                if VISC == MUELLER:
+                                    lapn = nu * cl * (L_D2F(q) + (DIM - 1) * L_DF(q) / q)
+                                    li = lapn * mj * irho[j]
+                                    lj = lapn * mi * irhoi
+                                    ax += mj * gxp + li * (uj - ui)
+                                    ay += mj * gyp + li * (vj - vi)
+                                    az += mj * gzp + li * (wj - wi)
+                                    gxj = mi * gxp + lj * (uj - ui)
+                                    gyj = mi * gyp + lj * (vj - vi)
+                                    gzj = mi * gzp + lj * (wj - wi)
+                                else:
+                                    cv = 0.0
+                                    if VISC == MORRIS:
+                                        cv = F * nu * (irhoi + irho[j]) * r2 * ie
+                                    hx = gxp + cv * (ui - uj)
+                                    hy = gyp + cv * (vi - vj)
+                                    hz = gzp + cv * (wi - wj)
+                                    ax += mj * hx
+                                    ay += mj * hy
+                                    az += mj * hz
+                                    gxj = mi * hx
+                                    gyj = mi * hy
+                                    gzj = mi * hz
+                                ax_[j] -= fj * gxj
+                                ay_[j] -= fj * gyj
+                                if DIM == 3:
+                                    az_[j] -= fj * gzj
+                                if not DENSITY_SUM:
+                                    Fv = F * vr
+                                    dri = mj * Fv
+                                    drj = mi * Fv
+                                    if DIFFUSION != 0:
+                                        d_i = rhoi - rho[j]
+                                        d_j = -d_i
+                                        if DIFFUSION == 2:
+                                            dp_h = -rho0 * (gx * dx + gy * dy + gz * dz)
+                                            if EOS == 0:
+                                                x = dp_h * inv_B
+                                                d_i += rho0 * _pow1m(x, a, c2, c3, c4, c5, c6)
+                                                d_j += rho0 * _pow1m(-x, a, c2, c3, c4, c5, c6)
+                                                nbig += (abs(x) >= SERIES_X) & (F != 0.0)
+                                            else:
+                                                d_i += dp_h * inv_c02
+                                                d_j -= dp_h * inv_c02
+                                        dfi = fi * fj * ddiff * F  # fluid pairs only
+                                        dri += dfi * d_i * mj * irho[j]
+                                        drj += dfi * d_j * mi * irhoi
+                                    dr += dri
+                                    drho[j] += fj * drj
+                    if DIFFUSION == 2 and EOS == 0 and not DENSITY_SUM and nbig > 0:
+                        # pairs whose hydrostatic correction is beyond the series: pow, the rare case
+                        for row in range(NFROW):
+                            for sx in range(NSX):
+                                j0, j1 = _frun(row, sx, i, c, cx, cy, cz, start, ncell)
+                                for j in range(j0, j1):
+                                    dx, dy, dz, r2 = _sep(pos, i, j, L)
+                                    x = -rho0 * (gx * dx + gy * dy + gz * dz) * inv_B
+                                    if r2 < H * H and abs(x) >= SERIES_X:
+                                        r = math.sqrt(r2)
+                                        dfi = fi * fl[j] * ddiff * _grad(r, r * iH, cg, H)
+                                        dr += dfi * rho0 * ((1.0 + x) ** a - 1.0) * mass[j] * irho[j]
+                                        drho[j] += dfi * rho0 * ((1.0 - x) ** a - 1.0) * mi * irhoi
+                    if fi > 0.0:
+                        ax_[i] += ax
+                        ay_[i] += ay
+                        if DIM == 3:
+                            az_[i] += az
+                        drho[i] += dr
+
+
+@njit(cache=True, parallel=True, fastmath=PAIR_MATH)
+def surface_forces(pos, rho, irho, mass, fl, nhat, nmag, wsurf, start, lo, cell, ncell, cap, prm, acc):
+    """Surface tension of the scene's model (module docstring), added to acc of fluid particles; needs
+    colour_normals first. Not pair-symmetric (curvature fits are per particle): a gather per particle."""
+    H = prm[I_H]
+    h = prm[I_h]
+    H2 = H * H
+    L = prm[I_L:I_L + 3]
+    sigma = prm[I_SIGMA]
+    cw = SW / H ** DIM
+    cg = SG / H ** (DIM + 1)
+    clw = SW / H ** (DIM + 2)
     n = rho.shape[0]
     for t in prange(min(NCHUNK, n)):
         buf = np.empty(cap, dtype=np.int64)
         i0, i1 = _block(t, n)
         for i in range(i0, i1):
-            if fl[i] == 0.0:
-                for k in range(DIM):
-                    acc[k, i] = 0.0
-                drho[i] = 0.0
+            w_i = wsurf[i]
+            if fl[i] == 0.0 or w_i <= 0.0:
                 continue
             nh = _hits(pos, fl, i, OTHERS, buf, start, lo, cell, ncell, L, H2)
-            xi = pos[0, i]
-            yi = pos[1, i]
-            zi = pos[2, i] if DIM == 3 else 0.0
-            ui = vel[0, i]
-            vi = vel[1, i]
-            wi = vel[2, i] if DIM == 3 else 0.0
-            rhoi = rho[i]
-            irhoi = irho[i]
-            pri = prr[i]
-            ax = 0.0
-            ay = 0.0
-            az = 0.0
-            dr = 0.0
-            good_i = False
-            nxi = 0.0
-            nyi = 0.0
-            nzi = 0.0
-            w_i = 0.0
-            if ST != 0:
-                w_i = wsurf[i]
-                good_i = w_i > 0.0
-                nxi = nhat[0, i]
-                nyi = nhat[1, i]
-                if DIM == 3:
-                    nzi = nhat[2, i]
+            nxi = nhat[0, i]
+            nyi = nhat[1, i]
+            nzi = nhat[2, i] if DIM == 3 else 0.0
             div = 0.0
             shep = 0.0
             lapc = 0.0
-            nbig = 0
             # csf_lsq: tangent basis of particle i and the least-squares sums of its surface neighbours
             t1x = -nyi
             t1y = nxi
@@ -466,7 +706,7 @@ def interactions(pos, vel, rho, prr, irho, mass, fl, nhat, nmag, wsurf, start, l
             t2x = 0.0
             t2y = 0.0
             t2z = 0.0
-            if ST == CSF_LSQ and DIM == 3 and good_i:
+            if ST == CSF_LSQ and DIM == 3:
                 if abs(nxi) < 0.9:
                     t1x, t1y, t1z = 1.0 - nxi * nxi, -nxi * nyi, -nxi * nzi
                 else:
@@ -489,76 +729,25 @@ def interactions(pos, vel, rho, prr, irho, mass, fl, nhat, nmag, wsurf, start, l
             nsn = 0   # surface neighbours
             for k in range(nh):
                 j = buf[k]
-                dx = min_image(xi - pos[0, j], L[0], PX)
-                dy = min_image(yi - pos[1, j], L[1], PY)
-                dz = 0.0
-                if DIM == 3:
-                    dz = min_image(zi - pos[2, j], L[2], PZ)
-                r2 = dx * dx + dy * dy + dz * dz
+                dx, dy, dz, r2 = _sep(pos, i, j, L)
                 r = math.sqrt(r2)
                 q = r / H
-                F = _grad(r, q, cg, H)
                 mj = mass[j]
-                fj = fl[j]
-                uj = vel[0, j]
-                vj = vel[1, j]
-                wj = vel[2, j] if DIM == 3 else 0.0
-                mF = mj * F
-                # pressure
-                fp = -mF * (pri + prr[j])
-                ax += fp * dx
-                ay += fp * dy
-                az += fp * dz
-                # walls move with velocity 0; vel of a wall holds its ghost velocity for viscosity
-                vr = (ui - fj * uj) * dx + (vi - fj * vj) * dy + (wi - fj * wj) * dz
-                if ART_VISC or VISC == MORRIS:
-                    ie = 1.0 / (r2 + eta2)
-                if not DENSITY_SUM:
-                    dr += mF * vr
-                    if DIFFUSION != 0:
-                        d_rho = rhoi - rho[j]
-                        if DIFFUSION == 2:
-                            dp_h = -rho0 * (gx * dx + gy * dy + gz * dz)
-                            if EOS == 0:
-                                x = dp_h * inv_B
-                                d_rho += rho0 * _pow1m(x, a, c2, c3, c4, c5, c6)
-                                nbig += abs(x) >= SERIES_X
-                            else:
-                                d_rho += dp_h * inv_c02
-                        dr += fj * ddiff * d_rho * mF * irho[j]
-                if ART_VISC:
-                    # Monaghan: only approaching pairs (v_ij.r_ij < 0); min() keeps it free of a branch
-                    mu = h * min(vr, 0.0) * ie
-                    fa = mF * alpha * c0 * mu * 2.0 / (rhoi + rho[j])
-                    ax += fa * dx
-                    ay += fa * dy
-                    az += fa * dz
-                if VISC == MORRIS:
-                    fv = mF * nu * (irhoi + irho[j]) * r2 * ie
-                    ax += fv * (ui - uj)
-                    ay += fv * (vi - vj)
-                    az += fv * (wi - wj)
-                elif VISC == MUELLER:
-                    lap = cl * (L_D2F(q) + (DIM - 1) * L_DF(q) / q)
-                    fv = nu * mj * irho[j] * lap
-                    ax += fv * (uj - ui)
-                    ay += fv * (vj - vi)
-                    az += fv * (wj - wi)
                 if ST == CSF:
                     w_j = wsurf[j]
-                    if good_i and w_j > 0.0:
+                    if w_j > 0.0:
                         Vj = w_j * mj * irho[j]
                         dnx = nhat[0, j] - nxi
                         dny = nhat[1, j] - nyi
                         dnz = nhat[2, j] - nzi if DIM == 3 else 0.0
-                        div += Vj * F * (dnx * dx + dny * dy + dnz * dz)
+                        div += Vj * _grad(r, q, cg, H) * (dnx * dx + dny * dy + dnz * dz)
                         shep += Vj * cw * W_F(q)
                 elif ST == CMUELLER:
-                    if fj > 0.0:
+                    if fl[j] > 0.0:
                         lapc += mj * irho[j] * clw * (W_D2F(q) + (DIM - 1) * W_DF(q) / q)
                 elif ST == CSF_LSQ:
                     w_j = wsurf[j]
-                    if good_i and w_j > 0.0:
+                    if w_j > 0.0:
                         fq = W_F(q)
                         ns += w_j * fq
                         nsn += 1
@@ -578,57 +767,29 @@ def interactions(pos, vel, rho, prr, irho, mass, fl, nhat, nmag, wsurf, start, l
                             b12 += wq * n1 * s2
                             b21 += wq * n2 * s1
                             b22 += wq * n2 * s2
-            if DIFFUSION == 2 and EOS == 0 and not DENSITY_SUM:
-                if nbig > 0:  # pairs whose hydrostatic correction is beyond the series: pow, the rare case
-                    for k in range(nh):
-                        j = buf[k]
-                        dx, dy, dz, r2 = _sep(pos, i, j, L)
-                        x = -rho0 * (gx * dx + gy * dy + gz * dz) * inv_B
-                        if abs(x) >= SERIES_X:
-                            F = _grad(math.sqrt(r2), math.sqrt(r2) / H, cg, H)
-                            dr += fl[j] * ddiff * rho0 * ((1.0 + x) ** a - 1.0) * mass[j] * F * irho[j]
-
-            if GRAVITY:
-                ax += gx
-                ay += gy
-                az += gz
-            if BODY:
-                ax += prm[I_F]
-                ay += prm[I_F + 1]
-                az += prm[I_F + 2]
+            s = 0.0
             if ST == CSF:
-                if good_i and shep > 0.0:
+                if shep > 0.0:
                     kappa = -div / shep
-                    s = w_i * sigma * kappa * nmag[i] / rhoi
-                    ax += s * nxi
-                    ay += s * nyi
-                    az += s * nzi
+                    s = w_i * sigma * kappa * nmag[i] / rho[i]
             elif ST == CSF_LSQ:
                 kappa = 0.0
                 if DIM == 2:
-                    if good_i and nsn >= 2 and a11 > 0.0:
+                    if nsn >= 2 and a11 > 0.0:
                         kappa = -b11 / a11
                 else:
                     det = a11 * a22 - a12 * a12
-                    if good_i and nsn >= 4 and det > 1e-6 * (a11 + a22) ** 2:
+                    if nsn >= 4 and det > 1e-6 * (a11 + a22) ** 2:
                         kappa = -(b11 * a22 - b12 * a12 - b21 * a12 + b22 * a11) / det
                 # a surface resolved by particles cannot bend on a radius below h: a lone or torn-off
                 # particle's fit is noise, so |kappa| is capped at (d - 1)/h
                 kmax = (DIM - 1) / h
                 kappa = min(max(kappa, -kmax), kmax)
                 # area share of particle i: 1 / (surface number density), n_s = ns / (H^(d-1) I_(d-1))
-                s = w_i * sigma * kappa * prm[I_DNORM] * H ** (DIM - 1) / (mass[i] * ns) if good_i else 0.0
-                ax += s * nxi
-                ay += s * nyi
-                az += s * nzi
+                s = w_i * sigma * kappa * prm[I_DNORM] * H ** (DIM - 1) / (mass[i] * ns)
             elif ST == CMUELLER:
-                if good_i:
-                    s = -w_i * sigma * lapc / rhoi
-                    ax += s * nxi
-                    ay += s * nyi
-                    az += s * nzi
-            acc[0, i] = ax
-            acc[1, i] = ay
+                s = -w_i * sigma * lapc / rho[i]
+            acc[0, i] += s * nxi
+            acc[1, i] += s * nyi
             if DIM == 3:
-                acc[2, i] = az
-            drho[i] = dr
+                acc[2, i] += s * nzi

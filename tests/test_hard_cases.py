@@ -79,9 +79,11 @@ def test_expected_failure_through_the_cli(tmp_path):
 
 def test_droplet_with_too_low_c0_is_caught_by_the_density_guard(tmp_path):
     """The measured failure of droplet_high_sigma's first design (c0 = 4 m/s): the tips clump and the
-    density guard rail fires before anything non-finite happens."""
-    out = tmp_path / "drop_c0_4"
-    summary, *_ = run_case(HARD / "droplet_high_sigma.toml", out, overrides={"physics.c0": 4.0})
+    density guard rail fires before anything non-finite happens. c0 = 4 is marginal (max density error
+    0.195-0.22 against the rail's 0.2, at t = 0.26 s; runs of the pair-symmetric solver have ended both
+    ways), so the test takes c0 = 3, which fires at t = 0.03 s."""
+    out = tmp_path / "drop_c0_3"
+    summary, *_ = run_case(HARD / "droplet_high_sigma.toml", out, overrides={"physics.c0": 3.0})
     _assert_detected(summary, out, "density_error")
     assert summary["unstable"]["value"] > 0.2
 

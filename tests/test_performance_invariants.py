@@ -132,7 +132,7 @@ def test_same_numbers_as_reference(name):
 
 @pytest.mark.parametrize("threads", [1, 2])
 def test_threads_do_not_change_numbers(threads):
-    """The pair loops gather per particle: the result may not depend on the thread count."""
+    """The pair pass works on strips that depend on the particles only, never on the thread count."""
     import numba
 
     scene = scene_from_dict(TANK_MORRIS, name="threads")

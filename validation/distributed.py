@@ -20,8 +20,8 @@ Resources. Start workers with one task slot and the cores it may use declared as
 
     NUMBA_NUM_THREADS=4 dask worker tcp://HOST:8786 --nthreads 1 --resources "threads=4"
 
-(`--nthreads 1`: one run per worker process; Numba's default "workqueue" threading layer must not be
-entered from two threads at once.) SPH tasks then ask for `{"threads": n}` and run with n Numba threads
+(`--nthreads 1`: one run per worker process, which then has the machine's cores for its Numba threads;
+two runs in one process would share one OpenMP thread pool.) SPH tasks then ask for `{"threads": n}` and run with n Numba threads
 (n: the `threads` argument, default the smallest "threads" any worker declares, so that every worker can
 take every task); interFoam tasks ask for `{"mpi": np}` (np = 1, what `execute` runs) where workers
 declare "mpi", else for `{"threads": np}`. When no worker declares resources, tasks are submitted

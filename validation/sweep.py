@@ -10,6 +10,7 @@ import argparse
 import hashlib
 import json
 import math
+import multiprocessing
 import os
 import sys
 import time
@@ -272,7 +273,8 @@ def run_local(jobs, n_jobs):
             rows.append(execute(j, threads=threads))
             _progress(k + 1, len(jobs), j, rows[-1], t0)
         return rows
-    with ProcessPoolExecutor(max_workers=n_jobs) as ex:
+    # spawn: the GNU OpenMP runtime of the solver's threads is not fork-safe
+    with ProcessPoolExecutor(max_workers=n_jobs, mp_context=multiprocessing.get_context("spawn")) as ex:
         futs = {ex.submit(execute, j, None, threads): j for j in jobs}
         for k, f in enumerate(as_completed(futs)):
             rows.append(f.result())

@@ -5,7 +5,7 @@ of smooth Gaussian blobs times a gentle wave (separable, so cheap to build at 51
 at one iso level; all three codes produce a welded mesh with normals.  Times are medians over a
 repeats (>= 3) after one warm-up run each (JIT compile excluded and reported separately);
 ``python -m sph.surface.bench --sizes 256 512 --particles 0`` for the volumes only.  Threads: Numba via
-``numba.set_num_threads`` (workqueue layer, OMP_WAIT_POLICY=passive), VTK via vtkSMPTools with
+``numba.set_num_threads`` (the layer sph/__init__.py sets), VTK via vtkSMPTools with
 the STDThread backend (VTK_SMP_BACKEND_IN_USE must be set before vtk is imported; done here);
 scikit-image is single-threaded.  The particle benchmark meshes 1 M particles (a 100^3 lattice
 block, colour-field defaults) and compares with pysplashsurf if it is installed.
@@ -16,8 +16,6 @@ Algorithm under test: Dyken et al., "High-speed marching cubes using HistoPyrami
 import os
 
 os.environ.setdefault("VTK_SMP_BACKEND_IN_USE", "STDThread")
-os.environ.setdefault("OMP_WAIT_POLICY", "passive")
-os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
 
 import statistics  # noqa: E402
 import time  # noqa: E402
