@@ -284,6 +284,7 @@ class Simulation:
         self.continuity = scene["physics"]["density"] == "continuity"
         self.has_st = scene["physics"]["surface_tension"] != "none"
         self.has_shift = scene["physics"]["shifting"] != "none"
+        self.renormalised_gradient = self.continuity and scene["physics"]["density_diffusion"] == "antuono_2010"
         self.shift = np.zeros((self.dim, n))
         self.stats = None
         self.compile_time = 0.0
@@ -317,7 +318,7 @@ class Simulation:
         b = {"spare": [np.empty_like(a) for a in state], "cid": np.empty(n, dtype=np.int64),
              "order": np.empty(n, dtype=np.int64), "start": np.zeros(nc + 1, dtype=np.int64),
              "fstart": np.zeros(nc + 1, dtype=np.int64), "fill": np.zeros(nc + 1, dtype=np.int64),
-             "prr": np.zeros(n), "irho": np.zeros(n), "wsurf": np.zeros(n)}
+             "prr": np.zeros(n), "irho": np.zeros(n), "wsurf": np.zeros(n), "grho": np.zeros((self.dim, n))}
         self._buf = b
         return b
 
@@ -400,9 +401,11 @@ class Simulation:
             t1 = clock()
             timings["normals"] = timings.get("normals", 0.0) + t1 - t0
             t0 = t1
+        if self.renormalised_gradient:
+            m.density_gradient(P.pos, P.mass, P.rho, irho, P.fl, *cells, self.cap, prm, b["grho"])
         m.init_rates(P.fl, prm, self.acc, self.drho)
         m.pair_rates(P.pos, P.vel, P.rho, prr, irho, P.mass, P.fl, self.start, G.ncell, self.strips, prm,
-                     self.prm[0] + 2.0 * self.disp, self.acc, self.drho)
+                     self.prm[0] + 2.0 * self.disp, b["grho"], self.acc, self.drho)
         if self.has_st:
             m.surface_forces(P.pos, P.rho, irho, P.mass, P.fl, self.nhat, self.nmag, wsurf, *cells, self.cap,
                              prm, self.acc)

@@ -18,7 +18,7 @@ DEFAULTS_PATH = Path(__file__).with_name("defaults.toml")
 
 CHOICES = {
     ("physics", "density"): ("continuity", "summation"),
-    ("physics", "density_diffusion"): ("none", "molteni_2009", "fourtakas_2019"),
+    ("physics", "density_diffusion"): ("none", "molteni_2009", "fourtakas_2019", "antuono_2010"),
     ("physics", "eos"): ("tait", "ideal_gas"),
     ("physics", "viscosity"): ("none", "mueller_2003", "morris_1997"),
     ("physics", "surface_tension"): ("none", "csf_lsq", "csf_morris_2000", "colour_field_mueller_2003"),

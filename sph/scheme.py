@@ -39,7 +39,7 @@ def config(scene):
         "PX": per[0], "PY": per[1], "PZ": per[2],
         "EOS": {"tait": 0, "ideal_gas": 1}[ph["eos"]],
         "DENSITY_SUM": ph["density"] == "summation",
-        "DIFFUSION": {"none": 0, "molteni_2009": 1, "fourtakas_2019": 2}[ph["density_diffusion"]]
+        "DIFFUSION": {"none": 0, "molteni_2009": 1, "fourtakas_2019": 2, "antuono_2010": 3}[ph["density_diffusion"]]
         if ph["density"] == "continuity" else 0,
         "VISC": {"none": 0, "mueller_2003": 1, "morris_1997": 2}[ph["viscosity"]],
         "ART_VISC": ph["artificial_viscosity"] > 0,

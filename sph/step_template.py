@@ -10,6 +10,9 @@ Equations (r_ij = r_i - r_j, grad W_ij = F_ij r_ij with F_ij = W'(r)/r, V_j = m_
 - continuity  drho_i/dt = sum_j m_j (v_i - v_j).grad W_ij                               (Monaghan 1992)
 - delta-SPH   + delta h c0 sum_j 2 (rho_i - rho_j + rho^H_ji) F_ij V_j, fluid pairs     (Molteni & Colagrossi
   2009; rho^H_ji = rho0((1 + rho0 g.(r_j - r_i)/B)^(1/gamma) - 1) in Fourtakas et al. 2019, 0 in Molteni)
+  antuono     Antuono et al. 2010 / Marrone et al. 2011: psi_ij = 2 (rho_j - rho_i) r_ji/r^2 - (<grad rho>_i +
+  _2010       <grad rho>_j) (renormalised gradients, density_gradient), i.e. the Molteni term plus
+              -delta h c0 sum_j V_j F_ij (g_i + g_j).r_ij: zero for a linear density field, so it holds a tank at rest
 - pressure    a_i = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad W_ij
 - viscosity   Mueller et al. 2003: a_i = nu sum_j V_j (v_j - v_i) lap W_ij
               Morris et al. 1997:  a_i = nu sum_j m_j (rho_i + rho_j)/(rho_i rho_j) r_ij.grad W_ij/(r^2 + 0.01 h^2) v_ij
@@ -42,7 +45,7 @@ DIM = 2
 PX, PY, PZ = False, False, False
 EOS = 0                   # 0 tait, 1 ideal gas
 DENSITY_SUM = False
-DIFFUSION = 0             # 0 none, 1 molteni_2009, 2 fourtakas_2019
+DIFFUSION = 0             # 0 none, 1 molteni_2009, 2 fourtakas_2019, 3 antuono_2010
 VISC = 2                  # 0 none, 1 mueller_2003, 2 morris_1997
 ART_VISC = False
 GRAVITY = True
@@ -467,7 +470,7 @@ def _grad_masked(r, q, cg, H):
 
 
 @njit(cache=True, parallel=True, fastmath=PAIR_MATH)
-def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx, acc, drho):
+def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx, grho, acc, drho):
     """Pressure, viscosity, artificial viscosity, continuity and density diffusion: each pair once.
 
     Pair-symmetric: the pair (i, j) is evaluated once, from the half stencil of i (see _frun), and its
@@ -516,6 +519,9 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
     vx = vel[0]
     vy = vel[1]
     vz = vel[DIM - 1]
+    gxr = grho[0]  # renormalised density gradients (antuono_2010)
+    gyr = grho[1]
+    gzr = grho[DIM - 1]
     for phase in range(2):
         for s2 in prange((ns - phase + 1) // 2):
             s = 2 * s2 + phase
@@ -544,6 +550,9 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
                     irhoi = irho[i]
                     pri = prr[i]
                     mi = mass[i]
+                    gix = gxr[i]
+                    giy = gyr[i]
+                    giz = gzr[i] if DIM == 3 else 0.0
                     ax = 0.0
                     ay = 0.0
                     az = 0.0
@@ -646,6 +655,12 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
                                             else:
                                                 d_i += dp_h * inv_c02
                                                 d_j -= dp_h * inv_c02
+                                        if DIFFUSION == 3:
+                                            gd = (gix + gxr[j]) * dx + (giy + gyr[j]) * dy
+                                            if DIM == 3:
+                                                gd += (giz + gzr[j]) * dz
+                                            d_i -= 0.5 * gd
+                                            d_j += 0.5 * gd
                                         dfi = fi * fj * ddiff * F  # fluid pairs only
                                         dri += dfi * d_i * mj * irho[j]
                                         drj += dfi * d_j * mi * irhoi
@@ -793,3 +808,80 @@ def surface_forces(pos, rho, irho, mass, fl, nhat, nmag, wsurf, start, lo, cell,
             acc[1, i] += s * nyi
             if DIM == 3:
                 acc[2, i] += s * nzi
+
+
+DET_MIN = 1e-3  # density_gradient: det A below this (a particle with almost no neighbours) is not inverted
+
+
+@njit(cache=True, parallel=True, fastmath=PAIR_MATH)
+def density_gradient(pos, mass, rho, irho, fl, start, lo, cell, ncell, cap, prm, grho):
+    """Renormalised density gradient of each fluid particle for the antuono_2010 diffusion (Antuono et al.
+    2010, Marrone et al. 2011): <grad rho>_i = A_i^-1 sum_j V_j (rho_j - rho_i) grad W_ij with
+    A_i = sum_j V_j grad W_ij (x) (r_j - r_i) = -sum_j V_j F_ij r_ij (x) r_ij (the identity for a full
+    support), over fluid and wall j; a half support at a free surface has det A ~ 1/4, a corner ~ 1/16, still
+    invertible. Where det A_i < DET_MIN (a particle with almost no neighbours) the gradient is taken without
+    the renormalisation. Walls get 0."""
+    H = prm[I_H]
+    H2 = H * H
+    L = prm[I_L:I_L + 3]
+    cg = SG / H ** (DIM + 1)
+    n = rho.shape[0]
+    for t in prange(min(NCHUNK, n)):
+        buf = np.empty(cap, dtype=np.int64)
+        i0, i1 = _block(t, n)
+        for i in range(i0, i1):
+            for k in range(DIM):
+                grho[k, i] = 0.0
+            if fl[i] == 0.0:
+                continue
+            nh = _hits(pos, fl, i, OTHERS, buf, start, lo, cell, ncell, L, H2)
+            rhoi = rho[i]
+            sx = 0.0
+            sy = 0.0
+            sz = 0.0
+            axx = 0.0
+            axy = 0.0
+            axz = 0.0
+            ayy = 0.0
+            ayz = 0.0
+            azz = 0.0
+            for k in range(nh):
+                j = buf[k]
+                dx, dy, dz, r2 = _sep(pos, i, j, L)
+                r = math.sqrt(r2)
+                VF = mass[j] * irho[j] * _grad(r, r / H, cg, H)
+                d = (rho[j] - rhoi) * VF
+                sx += d * dx
+                sy += d * dy
+                sz += d * dz
+                axx -= VF * dx * dx
+                axy -= VF * dx * dy
+                ayy -= VF * dy * dy
+                if DIM == 3:
+                    axz -= VF * dx * dz
+                    ayz -= VF * dy * dz
+                    azz -= VF * dz * dz
+            if DIM == 2:
+                det = axx * ayy - axy * axy
+                if det > DET_MIN:
+                    grho[0, i] = (ayy * sx - axy * sy) / det
+                    grho[1, i] = (axx * sy - axy * sx) / det
+                else:
+                    grho[0, i] = sx
+                    grho[1, i] = sy
+            else:
+                c00 = ayy * azz - ayz * ayz
+                c01 = axz * ayz - axy * azz
+                c02 = axy * ayz - axz * ayy
+                det = axx * c00 + axy * c01 + axz * c02
+                if det > DET_MIN:
+                    c11 = axx * azz - axz * axz
+                    c12 = axy * axz - axx * ayz
+                    c22 = axx * ayy - axy * axy
+                    grho[0, i] = (c00 * sx + c01 * sy + c02 * sz) / det
+                    grho[1, i] = (c01 * sx + c11 * sy + c12 * sz) / det
+                    grho[2, i] = (c02 * sx + c12 * sy + c22 * sz) / det
+                else:
+                    grho[0, i] = sx
+                    grho[1, i] = sy
+                    grho[2, i] = sz

@@ -127,3 +127,30 @@ def test_compiled_step_has_only_the_scene_terms():
     assert not sim.has_st and not sim.has_shift  # no colour-normal pass is run
     src = open(sim.mod.__file__).read()
     assert "ST = 0" in src and "GRAVITY = False" in src
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_antuono_diffusion_vanishes_for_a_linear_density_field(dim):
+    """Antuono et al. 2010: psi_ij . r_ij = -2 (rho_j - rho_i) - (g_i + g_j).r_ij = 0 per pair when rho is
+    linear and the renormalised gradients g are exact, so the δ-SPH term is zero even at a free surface,
+    where Molteni's is not (it sees the truncated support). A free block at rest, rho = rho0 (1 + 1e-3 y/L)."""
+    n = 14 if dim == 2 else 8
+    L = 1.0
+    hi = [L] * dim
+    d = {"case": {"name": "linear_rho", "dim": dim, "length_scale": L},
+         "geometry": {"domain_min": [-0.5] * dim, "domain_max": [1.5] * dim,
+                      "fluid": [{"kind": "box", "min": [0.0] * dim, "max": hi}]},
+         "physics": {"eos": "tait", "c0": 10.0, "density": "continuity", "delta": 0.1},
+         "numerics": {"resolution": float(n), "t_end": 1.0}}
+    out = {}
+    for model in ("molteni_2009", "antuono_2010"):
+        d["physics"]["density_diffusion"] = model
+        sim = Simulation(scene_from_dict(d))
+        P = sim.P
+        P.vel[:] = 0.0
+        P.rho[:] = 1000.0 * (1.0 + 1e-3 * P.pos[dim - 1] / L)
+        sim.evaluate()
+        f = sim.P.fl > 0
+        out[model] = np.abs(sim.drho[f]).max()
+    assert out["molteni_2009"] > 1e-3  # the surface layers of the block see a one-sided support
+    assert out["antuono_2010"] < 1e-9 * out["molteni_2009"], out
