@@ -128,69 +128,77 @@ def drift(pos, vel, fl, dt, lo, length, periodic):
 NCHUNK = 64  # blocks of the parallel reductions (a fixed number: the sums do not depend on the threads)
 
 
+@njit(cache=True)
+def _stats_block(pos, vel, acc, rho, mass, fl, rho0, lo, hi, periodic, i0, i1, R, I, t):
+    """fluid_stats over particles [i0, i1) into R[t] (umax, amax, ekin, momentum (3), mass, derr) and
+    I[t] (iderr, first non-finite, first outside, its axis)."""
+    dim = pos.shape[0]
+    umax = 0.0
+    amax = 0.0
+    ekin = 0.0
+    mx = 0.0
+    my = 0.0
+    mz = 0.0
+    mtot = 0.0
+    derr = 0.0
+    iderr = -1
+    bad = -1
+    out = -1
+    out_axis = -1
+    for i in range(i0, i1):
+        if fl[i] == 0.0:
+            continue
+        u2 = 0.0
+        a2 = 0.0
+        finite = math.isfinite(rho[i])
+        for k in range(dim):
+            u2 += vel[k, i] * vel[k, i]
+            a2 += acc[k, i] * acc[k, i]
+            finite = finite and math.isfinite(pos[k, i]) and math.isfinite(vel[k, i])
+            if out < 0 and not periodic[k] and (pos[k, i] < lo[k] or pos[k, i] > hi[k]):
+                out = i
+                out_axis = k
+        mx += mass[i] * vel[0, i]
+        my += mass[i] * vel[1, i]
+        if dim == 3:
+            mz += mass[i] * vel[2, i]
+        if not finite and bad < 0:
+            bad = i
+        umax = max(umax, math.sqrt(u2))
+        amax = max(amax, math.sqrt(a2))
+        ekin += 0.5 * mass[i] * u2
+        mtot += mass[i]
+        e = abs(rho[i] / rho0 - 1.0)
+        if e > derr:
+            derr = e
+            iderr = i
+    R[t, 0] = umax
+    R[t, 1] = amax
+    R[t, 2] = ekin
+    R[t, 3] = mx
+    R[t, 4] = my
+    R[t, 5] = mz
+    R[t, 6] = mtot
+    R[t, 7] = derr
+    I[t, 0] = iderr
+    I[t, 1] = bad
+    I[t, 2] = out
+    I[t, 3] = out_axis
+
+
 @njit(cache=True, parallel=True)
 def fluid_stats(pos, vel, acc, rho, mass, fl, rho0, lo, hi, periodic):
     """Reductions over fluid particles: umax, amax, ekin, momentum (3), mass, max |rho/rho0 - 1|,
     index of the worst density, first non-finite index, first index outside the domain, its axis.
-    In NCHUNK blocks in parallel, then over the blocks in order."""
-    dim, n = pos.shape
+    In NCHUNK blocks in parallel (_stats_block, a separate function: see max_displacement), then over
+    the blocks in order."""
+    n = pos.shape[1]
     nc = max(min(NCHUNK, n), 1)
-    R = np.zeros((nc, 8))      # umax, amax, ekin, momentum (3), mass, derr
-    I = np.full((nc, 4), -1)   # iderr, bad, out, out_axis
+    R = np.zeros((nc, 8))
+    I = np.full((nc, 4), -1)
     for t in prange(nc):
-        umax = 0.0
-        amax = 0.0
-        ekin = 0.0
-        mx = 0.0
-        my = 0.0
-        mz = 0.0
-        mtot = 0.0
-        derr = 0.0
-        iderr = -1
-        bad = -1
-        out = -1
-        out_axis = -1
-        for i in range(t * n // nc, (t + 1) * n // nc):
-            if fl[i] == 0.0:
-                continue
-            u2 = 0.0
-            a2 = 0.0
-            finite = math.isfinite(rho[i])
-            for k in range(dim):
-                u2 += vel[k, i] * vel[k, i]
-                a2 += acc[k, i] * acc[k, i]
-                finite = finite and math.isfinite(pos[k, i]) and math.isfinite(vel[k, i])
-                if out < 0 and not periodic[k] and (pos[k, i] < lo[k] or pos[k, i] > hi[k]):
-                    out = i
-                    out_axis = k
-            mx += mass[i] * vel[0, i]
-            my += mass[i] * vel[1, i]
-            if dim == 3:
-                mz += mass[i] * vel[2, i]
-            if not finite and bad < 0:
-                bad = i
-            umax = max(umax, math.sqrt(u2))
-            amax = max(amax, math.sqrt(a2))
-            ekin += 0.5 * mass[i] * u2
-            mtot += mass[i]
-            e = abs(rho[i] / rho0 - 1.0)
-            if e > derr:
-                derr = e
-                iderr = i
-        R[t, 0] = umax
-        R[t, 1] = amax
-        R[t, 2] = ekin
-        R[t, 3] = mx
-        R[t, 4] = my
-        R[t, 5] = mz
-        R[t, 6] = mtot
-        R[t, 7] = derr
-        I[t, 0] = iderr
-        I[t, 1] = bad
-        I[t, 2] = out
-        I[t, 3] = out_axis
-    # combine the blocks in order (new names: a variable of the prange body reused after the loop
-    # confuses Numba's reduction analysis)
+        _stats_block(pos, vel, acc, rho, mass, fl, rho0, lo, hi, periodic, t * n // nc, (t + 1) * n // nc, R, I, t)
+    # combine the blocks in order
     r = np.zeros(8)
     idx = np.full(4, -1)
     for b in range(nc):
@@ -209,23 +217,29 @@ def fluid_stats(pos, vel, acc, rho, mass, fl, rho0, lo, hi, periodic):
     return r[0], r[1], r[2], r[3:6].copy(), r[6], r[7], idx[0], idx[1], idx[2], idx[3]
 
 
+@njit(cache=True)
+def _max_disp2(pos, pos_ref, fl, length, periodic, i0, i1):
+    m = 0.0
+    for i in range(i0, i1):
+        if fl[i] > 0.0:
+            s = 0.0
+            for k in range(pos.shape[0]):
+                d = nb.min_image(pos[k, i] - pos_ref[k, i], length[k], periodic[k])
+                s += d * d
+            m = max(m, s)
+    return m
+
+
 @njit(cache=True, parallel=True)
 def max_displacement(pos, pos_ref, fl, length, periodic):
     """max over fluid particles of |x - x_ref| (minimum image on periodic axes): how far any particle
-    moved since the cells were built."""
-    dim, n = pos.shape
+    moved since the cells were built. (The block loop is a separate function: the same loops inside
+    the prange body hit Numba's "unexpected cycle in lookup()" for some argument layouts, numba#10132.)"""
+    n = pos.shape[1]
     nc = max(min(NCHUNK, n), 1)
     d2 = np.zeros(nc)
     for t in prange(nc):
-        m = 0.0
-        for i in range(t * n // nc, (t + 1) * n // nc):
-            if fl[i] > 0.0:
-                s = 0.0
-                for k in range(dim):
-                    d = nb.min_image(pos[k, i] - pos_ref[k, i], length[k], periodic[k])
-                    s += d * d
-                m = max(m, s)
-        d2[t] = m
+        d2[t] = _max_disp2(pos, pos_ref, fl, length, periodic, t * n // nc, (t + 1) * n // nc)
     return math.sqrt(d2.max())
 
 
@@ -339,7 +353,7 @@ class Simulation:
         most = nb.counting_sort_into(b["cid"], P.fl, b["start"], b["fstart"], b["fill"], b["order"])
         nb.sort_cells_by_x(b["order"], b["start"], keys)
         self.cap = max(1, (27 if self.dim == 3 else 9) * most)
-        ref = keys[:, b["order"]]
+        ref = None if fresh else np.ascontiguousarray(keys[:, b["order"]])
         state = self._state()
         nb.permute_state(b["order"], *state, *b["spare"])
         for k, a in zip(self._PERMUTED, b["spare"]):
@@ -348,7 +362,7 @@ class Simulation:
         self.start = b["start"]
         self.fstart = b["fstart"]
         self.strips = nb.strips(self.start, G.ncell, self.dim, bool(G.periodic[self.dim - 1]), nb.N_STRIPS)
-        self.pos_ref = ref
+        self.pos_ref = P.pos.copy() if fresh else ref
         self.disp = 0.0 if fresh else max_displacement(P.pos, ref, P.fl, G.length, G.periodic)
         self.sorts += 1
 

@@ -423,6 +423,7 @@ def init_rates(fl, prm, acc, drho):
 
 
 NFROW = 5 if DIM == 3 else 2  # rows of cells of the half stencil (see _frun)
+VW = 4  # the vector width LLVM chooses for pair_rates' inner loop (4 doubles, AVX2/AVX-512 at 256 bit)
 
 
 @njit(inline="always")
@@ -575,8 +576,14 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
                                 while hi < j1 and px[hi] < xi + wx:
                                     hi += 1
                                 whi[row] = hi
-                                j0 = lo
-                                j1 = hi
+                                # pad to a multiple of the vector width with candidates of the run outside
+                                # the window: they are beyond the support (F = 0, exact zeros) and the
+                                # vector loop then needs no scalar remainder (not below i + 1 in row 0)
+                                pad = (lo - hi) & (VW - 1)
+                                up = min(pad, j1 - hi)
+                                down = min(pad - up, lo - j0) if row > 0 else 0
+                                j0 = lo - down
+                                j1 = hi + up
                             for jj in range(j1 - j0):
                                 # an unsigned index: no negative-index wrap, so the loads and the updates
                                 # of j are contiguous and the loop vectorises
