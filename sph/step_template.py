@@ -96,14 +96,28 @@ def _density(p, prm):
 
 
 @njit(inline="always")
-def _pow1m(x, a, c2, c3, c4, c5, c6):
-    """(1 + x)^a - 1 for |x| < SERIES_X by its binomial series to x^6 (truncation < 1e-19 relative;
-    more accurate than pow(1 + x, a) - 1, which loses ~1e-16 absolute), else 0: the pair loop adds
-    pow for those pairs in a second pass (a pow call in the loop would keep it from vectorising).
-    Hydrostatic corrections over one support have x = rho0 g r / B ~ 1e-4; c_k = (a - k + 1) / k."""
+def _pow1m_pair(x, b):
+    """((1 + x)^a - 1, (1 - x)^a - 1) for |x| < SERIES_X by the binomial series to x^6, b = its coefficients
+    (_series_coefficients), split into odd and even parts so that both signs cost one evaluation
+    (truncation < 1e-19 relative; more accurate than pow(1 + x, a) - 1, which loses ~1e-16 absolute);
+    else (0, 0): the pair loop adds pow for those pairs in a second pass (a pow call in the loop would keep
+    it from vectorising). Hydrostatic corrections over one support have x = rho0 g r / B ~ 1e-4."""
     if abs(x) < SERIES_X:
-        return a * x * (1.0 + c2 * x * (1.0 + c3 * x * (1.0 + c4 * x * (1.0 + c5 * x * (1.0 + c6 * x)))))
-    return 0.0
+        y = x * x
+        odd = x * (b[0] + y * (b[2] + y * b[4]))
+        even = y * (b[1] + y * (b[3] + y * b[5]))
+        return even + odd, even - odd
+    return 0.0, 0.0
+
+
+@njit(inline="always")
+def _series_coefficients(a):
+    """b_k of (1 + x)^a - 1 = sum_k b_k x^k, k = 1..6: b_1 = a, b_k = b_(k-1) (a - k + 1) / k."""
+    b = np.empty(6)
+    b[0] = a
+    for k in range(1, 6):
+        b[k] = b[k - 1] * (a - k) / (k + 1)
+    return b
 
 
 SERIES_X = 1e-3
@@ -506,7 +520,8 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
     inv_B = 1.0 / B
     inv_c02 = 1.0 / (c0 * c0)
     a = 1.0 / prm[I_GAMMA]
-    c2, c3, c4, c5, c6 = (a - 1.0) / 2.0, (a - 2.0) / 3.0, (a - 3.0) / 4.0, (a - 4.0) / 5.0, (a - 5.0) / 6.0
+    bs = _series_coefficients(a)
+    b0, b1, b2, b3, b4, b5 = bs[0], bs[1], bs[2], bs[3], bs[4], bs[5]
     gx, gy, gz = prm[I_G], prm[I_G + 1], prm[I_G + 2]
     nx = ncell[0]
     ny = ncell[1]
@@ -656,8 +671,9 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
                                             dp_h = -rho0 * (gx * dx + gy * dy + gz * dz)
                                             if EOS == 0:
                                                 x = dp_h * inv_B
-                                                d_i += rho0 * _pow1m(x, a, c2, c3, c4, c5, c6)
-                                                d_j += rho0 * _pow1m(-x, a, c2, c3, c4, c5, c6)
+                                                fp_, fm_ = _pow1m_pair(x, (b0, b1, b2, b3, b4, b5))
+                                                d_i += rho0 * fp_
+                                                d_j += rho0 * fm_
                                                 nbig += (abs(x) >= SERIES_X) & (F != 0.0)
                                             else:
                                                 d_i += dp_h * inv_c02
