@@ -102,35 +102,29 @@ def _count_pairs(pos, fl, start, lo, cell, ncell, H):
 
 
 def _candidates(sim):
-    """Candidates (i, j) the pair pass evaluates (half stencil, x windows of half-width H + 2 disp) and
-    the number of contiguous runs they come in, for the current cells; 2D, x not periodic."""
-    frun = sim.mod._frun
+    """Candidates (i, j) the pair pass evaluates (half stencil, x windows with their padding: the step's
+    own _frun and _window) and the number of contiguous runs they come in, for the current cells; 2D,
+    x not periodic."""
+    frun, window = sim.mod._frun, sim.mod._window
 
     @njit
     def count(px, start, ncell, wx):
         tot = 0
         runs = 0
         nx = ncell[0]
+        wlo = np.zeros(2, np.int64)
+        whi = np.zeros(2, np.int64)
         for c in range(start.shape[0] - 1):
             cx = c % nx
             cy = c // nx
-            wlo = np.zeros(2, np.int64)
-            whi = np.zeros(2, np.int64)
+            wlo[:] = 0
+            whi[:] = 0
             for i in range(start[c], start[c + 1]):
                 for row in range(2):
                     j0, j1 = frun(row, 0, i, c, cx, cy, 0, start, ncell)
-                    lo = j0
-                    if row > 0:
-                        lo = max(wlo[row], j0)
-                        while lo < j1 and px[lo] <= px[i] - wx:
-                            lo += 1
-                        wlo[row] = lo
-                    hi = max(whi[row], lo)
-                    while hi < j1 and px[hi] < px[i] + wx:
-                        hi += 1
-                    whi[row] = hi
-                    tot += hi - lo
-                    runs += hi > lo
+                    j0, j1 = window(row, j0, j1, px[i], wx, px, wlo, whi)
+                    tot += j1 - j0
+                    runs += j1 > j0
         return tot, runs
 
     return count(sim.P.pos[0], sim.start, sim.grid.ncell, sim.prm[0] + 2.0 * sim.disp)

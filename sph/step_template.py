@@ -61,7 +61,6 @@ SW, SG, SL = 2.228169203286535, 2.228169203286535, 2.228169203286535
 
 MUELLER, MORRIS = 1, 2
 CSF, CMUELLER, CSF_LSQ = 1, 2, 3
-NB = 27 if DIM == 3 else 9
 NROW = 9 if DIM == 3 else 3   # neighbour rows of cells (y, z offsets)
 NSX = 3 if PX else 1           # runs of cells per row: 1 (cx-1..cx+1 adjacent) unless x wraps
 NCHUNK = 256                   # pair loops run prange over this many blocks of particles (one scratch buffer each)
@@ -476,6 +475,32 @@ def _frun(row, sx, i, c, cx, cy, cz, start, ncell):
 
 
 @njit(inline="always")
+def _window(row, j0, j1, xi, wx, px, wlo, whi):
+    """The candidates of run [j0, j1) of half-stencil row `row` that the pair pass evaluates, x not periodic.
+
+    Rows were sorted by x at the last sort (sph.neighbours.sort_cells_by_x): keep the window
+    |x_j - x_i| < wx, wx = H + 2 (max displacement since), which holds every neighbour; i moves right
+    within its cell, so the ends move right too (wlo, whi: this cell's ends per row, start at 0). Then pad
+    to a multiple of the vector width VW with candidates of the run outside the window: they are beyond
+    the support (F = 0, exact zeros) and the vector loop needs no scalar remainder (not below i + 1 in
+    row 0, which would count a pair twice)."""
+    lo = j0
+    if row > 0:
+        lo = max(wlo[row], j0)
+        while lo < j1 and px[lo] <= xi - wx:
+            lo += 1
+        wlo[row] = lo
+    hi = max(whi[row], lo)
+    while hi < j1 and px[hi] < xi + wx:
+        hi += 1
+    whi[row] = hi
+    pad = (lo - hi) & (VW - 1)
+    up = min(pad, j1 - hi)
+    down = min(pad - up, lo - j0) if row > 0 else 0
+    return lo - down, hi + up
+
+
+@njit(inline="always")
 def _grad_masked(r, q, cg, H):
     """F = W'(r)/r, and 0 for r >= H without a branch (Wendland: t = max(1 - q, 0))."""
     if GRAD_WENDLAND:
@@ -578,27 +603,7 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
                         for sx in range(NSX):
                             j0, j1 = _frun(row, sx, i, c, cx, cy, cz, start, ncell)
                             if not PX:
-                                # rows were sorted by x at the last sort (sph.neighbours.sort_cells_by_x):
-                                # keep the window |x_j - x_i| < wx of the run, wx = H + 2 (max displacement
-                                # since), which holds every neighbour; i moves right, so do its ends
-                                lo = j0
-                                if row > 0:
-                                    lo = max(wlo[row], j0)
-                                    while lo < j1 and px[lo] <= xi - wx:
-                                        lo += 1
-                                    wlo[row] = lo
-                                hi = max(whi[row], lo)
-                                while hi < j1 and px[hi] < xi + wx:
-                                    hi += 1
-                                whi[row] = hi
-                                # pad to a multiple of the vector width with candidates of the run outside
-                                # the window: they are beyond the support (F = 0, exact zeros) and the
-                                # vector loop then needs no scalar remainder (not below i + 1 in row 0)
-                                pad = (lo - hi) & (VW - 1)
-                                up = min(pad, j1 - hi)
-                                down = min(pad - up, lo - j0) if row > 0 else 0
-                                j0 = lo - down
-                                j1 = hi + up
+                                j0, j1 = _window(row, j0, j1, xi, wx, px, wlo, whi)
                             for jj in range(j1 - j0):
                                 # an unsigned index: no negative-index wrap, so the loads and the updates
                                 # of j are contiguous and the loop vectorises
