@@ -105,26 +105,24 @@ def _candidates(sim):
     """Candidates (i, j) the pair pass evaluates (half stencil, x windows with their padding: the step's
     own _frun and _window) and the number of contiguous runs they come in, for the current cells; 2D,
     x not periodic."""
-    frun, window = sim.mod._frun, sim.mod._window
+    frun, window, JR, NSCR = sim.mod._frun, sim.mod._window, sim.mod.JR, sim.mod.NSCR
 
     @njit
     def count(px, start, ncell, wx):
         tot = 0
         runs = 0
         nx = ncell[0]
-        wlo = np.zeros(2, np.int64)
-        whi = np.zeros(2, np.int64)
+        ws = np.zeros((1, NSCR), np.int64)
         for c in range(start.shape[0] - 1):
             cx = c % nx
             cy = c // nx
-            wlo[:] = 0
-            whi[:] = 0
+            ws[:] = 0
             for i in range(start[c], start[c + 1]):
                 for row in range(2):
-                    j0, j1 = frun(row, 0, i, c, cx, cy, 0, start, ncell)
-                    j0, j1 = window(row, j0, j1, px[i], wx, px, wlo, whi)
-                    tot += j1 - j0
-                    runs += j1 > j0
+                    frun(row, 0, i, c, cx, cy, 0, start, ncell, ws, 0)
+                    window(row, px[i], wx, px, ws, 0)
+                    tot += ws[0, JR + 1] - ws[0, JR]
+                    runs += ws[0, JR + 1] > ws[0, JR]
         return tot, runs
 
     return count(sim.P.pos[0], sim.start, sim.grid.ncell, sim.prm[0] + 2.0 * sim.disp)

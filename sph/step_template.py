@@ -95,18 +95,26 @@ def _density(p, prm):
 
 
 @njit(inline="always")
-def _pow1m_pair(x, b):
-    """((1 + x)^a - 1, (1 - x)^a - 1) for |x| < SERIES_X by the binomial series to x^6, b = its coefficients
-    (_series_coefficients), split into odd and even parts so that both signs cost one evaluation
-    (truncation < 1e-19 relative; more accurate than pow(1 + x, a) - 1, which loses ~1e-16 absolute);
-    else (0, 0): the pair loop adds pow for those pairs in a second pass (a pow call in the loop would keep
-    it from vectorising). Hydrostatic corrections over one support have x = rho0 g r / B ~ 1e-4."""
+def _pow1m_odd(x, b0, b2, b4):
+    """Odd part of (1 + x)^a - 1 for |x| < SERIES_X by the binomial series to x^6 (b_k: _series_coefficients),
+    0 beyond. With _pow1m_even: (1 + x)^a - 1 = even + odd and (1 - x)^a - 1 = even - odd, so both signs of a
+    pair cost one evaluation (truncation < 1e-19 relative; more accurate than pow(1 + x, a) - 1, which loses
+    ~1e-16 absolute). Pairs beyond the series get pow in a second pass of the pair loop (a pow call in the
+    loop would keep it from vectorising). Hydrostatic corrections over one support have x = rho0 g r / B ~ 1e-4.
+    (Two scalar functions, not one returning a pair: see pair_rates on aliases.)"""
     if abs(x) < SERIES_X:
         y = x * x
-        odd = x * (b[0] + y * (b[2] + y * b[4]))
-        even = y * (b[1] + y * (b[3] + y * b[5]))
-        return even + odd, even - odd
-    return 0.0, 0.0
+        return x * (b0 + y * (b2 + y * b4))
+    return 0.0
+
+
+@njit(inline="always")
+def _pow1m_even(x, b1, b3, b5):
+    """Even part of (1 + x)^a - 1 for |x| < SERIES_X, 0 beyond (see _pow1m_odd)."""
+    if abs(x) < SERIES_X:
+        y = x * x
+        return y * (b1 + y * (b3 + y * b5))
+    return 0.0
 
 
 @njit(inline="always")
@@ -439,65 +447,81 @@ NFROW = 5 if DIM == 3 else 2  # rows of cells of the half stencil (see _frun)
 VW = 4  # the vector width LLVM chooses for pair_rates' inner loop (4 doubles, AVX2/AVX-512 at 256 bit)
 
 
+JR = 2 * NFROW  # scratch row of a strip (pair_rates): [window lo of each row, window hi of each row, j0, j1]
+NSCR = JR + 2
+
+
 @njit(inline="always")
-def _frun(row, sx, i, c, cx, cy, cz, start, ncell):
-    """Particles [j0, j1) of the sx-th run of row `row` of the half stencil of particle i in cell c.
+def _frun(row, sx, i, c, cx, cy, cz, start, ncell, ws, s):
+    """Particles [j0, j1) of the sx-th run of row `row` of the half stencil of particle i in cell c, into
+    ws[s, JR], ws[s, JR + 1] (ws: the scratch rows of pair_rates, s: the strip).
 
     The half stencil holds each unordered pair of neighbouring cells once: row 0 is the own cell after i
     and the cell x+1; the other rows are the cells x-1..x+1 of the rows (y+1, z) and, in 3D, (y-1..y+1,
     z+1). Those cells are adjacent in memory (cells are numbered x fastest), so a run is one contiguous
     range of particles, unless x wraps periodically: then runs of one cell."""
     nx = ncell[0]
+    j0 = 0
+    j1 = 0
     if row == 0:
         if sx == 0:
-            return i + 1, start[c + 2] if cx + 1 < nx else start[c + 1]
-        if PX and sx == 1 and cx + 1 == nx:
-            return start[c - cx], start[c - cx + 1]
-        return 0, 0
-    oy = 1
-    oz = 0
-    if DIM == 3 and row > 1:
-        oy = row - 3
-        oz = 1
-    y = wrap_cell(cy + oy, ncell[1], PY)
-    z = 0
-    if DIM == 3:
-        z = wrap_cell(cz + oz, ncell[2], PZ)
-    if y < 0 or z < 0:
-        return 0, 0
-    base = nx * (y + ncell[1] * z)
-    if not PX or (cx >= 1 and cx <= nx - 2):
-        if sx > 0:
-            return 0, 0
-        return start[base + max(cx - 1, 0)], start[base + min(cx + 1, nx - 1) + 1]
-    x = wrap_cell(cx + sx - 1, nx, PX)
-    return start[base + x], start[base + x + 1]
+            j0 = i + 1
+            j1 = start[c + 2] if cx + 1 < nx else start[c + 1]
+        elif PX and sx == 1 and cx + 1 == nx:
+            j0 = start[c - cx]
+            j1 = start[c - cx + 1]
+    else:
+        oy = 1
+        oz = 0
+        if DIM == 3 and row > 1:
+            oy = row - 3
+            oz = 1
+        y = wrap_cell(cy + oy, ncell[1], PY)
+        z = 0
+        if DIM == 3:
+            z = wrap_cell(cz + oz, ncell[2], PZ)
+        if y >= 0 and z >= 0:
+            base = nx * (y + ncell[1] * z)
+            if not PX or (cx >= 1 and cx <= nx - 2):
+                if sx == 0:
+                    j0 = start[base + max(cx - 1, 0)]
+                    j1 = start[base + min(cx + 1, nx - 1) + 1]
+            else:
+                x = wrap_cell(cx + sx - 1, nx, PX)
+                j0 = start[base + x]
+                j1 = start[base + x + 1]
+    ws[s, JR] = j0
+    ws[s, JR + 1] = j1
 
 
 @njit(inline="always")
-def _window(row, j0, j1, xi, wx, px, wlo, whi):
-    """The candidates of run [j0, j1) of half-stencil row `row` that the pair pass evaluates, x not periodic.
+def _window(row, xi, wx, px, ws, s):
+    """The candidates of run [j0, j1) = ws[s, JR], ws[s, JR + 1] of half-stencil row `row` that the pair pass
+    evaluates, x not periodic; written back to ws[s, JR], ws[s, JR + 1].
 
     Rows were sorted by x at the last sort (sph.neighbours.sort_cells_by_x): keep the window
     |x_j - x_i| < wx, wx = H + 2 (max displacement since), which holds every neighbour; i moves right
-    within its cell, so the ends move right too (wlo, whi: this cell's ends per row, start at 0). Then pad
-    to a multiple of the vector width VW with candidates of the run outside the window: they are beyond
-    the support (F = 0, exact zeros) and the vector loop needs no scalar remainder (not below i + 1 in
-    row 0, which would count a pair twice)."""
+    within its cell, so the ends move right too (ws[s, row], ws[s, NFROW + row]: this cell's ends per row, start
+    at 0). Then pad to a multiple of the vector width VW with candidates of the run outside the window:
+    they are beyond the support (F = 0, exact zeros) and the vector loop needs no scalar remainder (not
+    below i + 1 in row 0, which would count a pair twice)."""
+    j0 = ws[s, JR]
+    j1 = ws[s, JR + 1]
     lo = j0
     if row > 0:
-        lo = max(wlo[row], j0)
+        lo = max(ws[s, row], j0)
         while lo < j1 and px[lo] <= xi - wx:
             lo += 1
-        wlo[row] = lo
-    hi = max(whi[row], lo)
+        ws[s, row] = lo
+    hi = max(ws[s, NFROW + row], lo)
     while hi < j1 and px[hi] < xi + wx:
         hi += 1
-    whi[row] = hi
+    ws[s, NFROW + row] = hi
     pad = (lo - hi) & (VW - 1)
     up = min(pad, j1 - hi)
     down = min(pad - up, lo - j0) if row > 0 else 0
-    return lo - down, hi + up
+    ws[s, JR] = lo - down
+    ws[s, JR + 1] = hi + up
 
 
 @njit(inline="always")
@@ -528,7 +552,14 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
     Races: pairs write to the cells of i's row (y in 2D, z in 3D) and the next one. `strips` (cell
     boundaries of whole rows, sph.neighbours.strips) are processed even ones in parallel, then odd ones:
     two strips of one phase never write to the same particle. The strips depend on the particles only,
-    so the sums are the same for any number of threads. acc, drho come in from init_rates."""
+    so the sums are the same for any number of threads. acc, drho come in from init_rates.
+
+    Aliases: Numba marks the array arguments of a prange body `noalias` for LLVM only if the body makes
+    no alias of its own (numba/parfors/parfor_lowering.py: has_aliases), and without it LLVM guards the
+    vector loop with run-time overlap checks of every stored array against every loaded one, at each run
+    (~12 % of this pass). So in the body: scratch arrays are made outside it and indexed with the strip, and no
+    inlined helper returns a tuple (a tuple counts as a mutable alias): _frun and _window write into the
+    strip's scratch row, the series come as two scalar functions."""
     H = prm[I_H]
     h = prm[I_h]
     iH = 1.0 / H
@@ -563,19 +594,18 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
     gxr = grho[0]  # renormalised density gradients (antuono_2010)
     gyr = grho[1]
     gzr = grho[DIM - 1]
+    scratch = np.zeros((ns, NSCR), dtype=np.int64)  # per strip: x windows and the current run (_frun, _window)
     for phase in range(2):
         for s2 in prange((ns - phase + 1) // 2):
             s = 2 * s2 + phase
-            wlo = np.zeros(NFROW, dtype=np.int64)  # window of each row of the half stencil
-            whi = np.zeros(NFROW, dtype=np.int64)
             for c in range(strips[s], strips[s + 1]):
                 if start[c + 1] == start[c]:
                     continue
                 cx = c % nx
                 cy = (c // nx) % ny
                 cz = c // (nx * ny) if DIM == 3 else 0
-                wlo[:] = 0
-                whi[:] = 0
+                for k in range(2 * NFROW):
+                    scratch[s, k] = 0
                 for i in range(start[c], start[c + 1]):
                     xi = px[i]
                     yi = py[i]
@@ -601,9 +631,11 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
                     nbig = 0
                     for row in range(NFROW):
                         for sx in range(NSX):
-                            j0, j1 = _frun(row, sx, i, c, cx, cy, cz, start, ncell)
+                            _frun(row, sx, i, c, cx, cy, cz, start, ncell, scratch, s)
                             if not PX:
-                                j0, j1 = _window(row, j0, j1, xi, wx, px, wlo, whi)
+                                _window(row, xi, wx, px, scratch, s)
+                            j0 = scratch[s, JR]
+                            j1 = scratch[s, JR + 1]
                             for jj in range(j1 - j0):
                                 # an unsigned index: no negative-index wrap, so the loads and the updates
                                 # of j are contiguous and the loop vectorises
@@ -676,9 +708,10 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
                                             dp_h = -rho0 * (gx * dx + gy * dy + gz * dz)
                                             if EOS == 0:
                                                 x = dp_h * inv_B
-                                                fp_, fm_ = _pow1m_pair(x, (b0, b1, b2, b3, b4, b5))
-                                                d_i += rho0 * fp_
-                                                d_j += rho0 * fm_
+                                                odd = _pow1m_odd(x, b0, b2, b4)
+                                                even = _pow1m_even(x, b1, b3, b5)
+                                                d_i += rho0 * (even + odd)
+                                                d_j += rho0 * (even - odd)
                                                 nbig += (abs(x) >= SERIES_X) & (F != 0.0)
                                             else:
                                                 d_i += dp_h * inv_c02
@@ -698,9 +731,14 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
                         # pairs whose hydrostatic correction is beyond the series: pow, the rare case
                         for row in range(NFROW):
                             for sx in range(NSX):
-                                j0, j1 = _frun(row, sx, i, c, cx, cy, cz, start, ncell)
-                                for j in range(j0, j1):
-                                    dx, dy, dz, r2 = _sep(pos, i, j, L)
+                                _frun(row, sx, i, c, cx, cy, cz, start, ncell, scratch, s)
+                                for j in range(scratch[s, JR], scratch[s, JR + 1]):
+                                    dx = min_image(xi - px[j], L[0], PX)
+                                    dy = min_image(yi - py[j], L[1], PY)
+                                    dz = 0.0
+                                    if DIM == 3:
+                                        dz = min_image(zi - pz[j], L[2], PZ)
+                                    r2 = dx * dx + dy * dy + dz * dz
                                     x = -rho0 * (gx * dx + gy * dy + gz * dz) * inv_B
                                     if r2 < H * H and abs(x) >= SERIES_X:
                                         r = math.sqrt(r2)
