@@ -35,7 +35,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from .integrate import VERLET_EULER_EVERY, Simulation, verlet_update
+from .integrate import Simulation
 from .scene import scene_from_dict
 from .state import build_particles
 from .timestep import time_step
@@ -150,28 +150,16 @@ def _step_rate(sim, threads, blocks, steps):
 
 
 def _stage_profile(sim, threads, steps):
-    """Median seconds per stage: update (verlet kernel), sort, density/EOS, walls, normals,
-    interactions, stats (the guard-rail reductions); the Verlet branch of Simulation.step()."""
+    """Median seconds per stage of Simulation.verlet_step(): update (the Verlet update with the
+    guard-rail reductions and the displacement, one pass), sort, density/EOS, walls, normals,
+    interactions, stats (max |a| after the evaluation)."""
     numba.set_num_threads(threads)
-    P = sim.P
     rows = []
     for _ in range(steps):
         t = {}
         dt, _ = time_step(sim.scene, sim.stats["umax"], sim.stats["amax"])
         sim.dt = dt
-        euler = sim.steps % VERLET_EULER_EVERY == 0
-        t0 = time.perf_counter()
-        verlet_update(P.pos, P.vel, sim.vel_prev, P.rho, sim.rho_prev, sim.acc, sim.drho, P.fl,
-                      dt, euler, sim.lo, sim.length, sim.periodic)
-        t["update"] = time.perf_counter() - t0
-        sim.evaluate(timings=t)
-        P = sim.P
-        sim.t += dt
-        sim.steps += 1
-        t0 = time.perf_counter()
-        sim.update_stats()
-        sim.check()
-        t["stats"] = time.perf_counter() - t0
+        sim.verlet_step(dt, timings=t)
         rows.append(t)
     return {k: statistics.median(r.get(k, 0.0) for r in rows) for k in rows[0]}
 

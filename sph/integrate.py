@@ -59,22 +59,6 @@ def kick(vel, acc, rho, drho, fl, dt, continuity):
 
 
 @njit(cache=True, parallel=True)
-def verlet_update(pos, vel, vel_prev, rho, rho_prev, acc, drho, fl, dt, euler, lo, length, periodic):
-    dim, n = pos.shape
-    for i in prange(n):
-        if fl[i] == 0.0:
-            continue
-        for k in range(dim):
-            v = vel[k, i]
-            pos[k, i] = _wrap(pos[k, i] + dt * v + 0.5 * dt * dt * acc[k, i], lo[k], length[k], periodic[k])
-            vel[k, i] = (v if euler else vel_prev[k, i]) + (1.0 if euler else 2.0) * dt * acc[k, i]
-            vel_prev[k, i] = v
-        r = rho[i]
-        rho[i] = (r if euler else rho_prev[i]) + (1.0 if euler else 2.0) * dt * drho[i]
-        rho_prev[i] = r
-
-
-@njit(cache=True, parallel=True)
 def symplectic_half(pos, vel, vel_prev, rho, rho_prev, acc, drho, fl, dt, lo, length, periodic):
     """Save the state at n in *_prev and move to the half step n + 1/2."""
     dim, n = pos.shape
@@ -126,84 +110,137 @@ def drift(pos, vel, fl, dt, lo, length, periodic):
 
 
 NCHUNK = 64  # blocks of the parallel reductions (a fixed number: the sums do not depend on the threads)
+STATS, VERLET = 0, 1  # modes of _reduce_block
 
 
 @njit(cache=True)
-def _stats_block(pos, vel, acc, rho, mass, fl, rho0, lo, hi, periodic, i0, i1, R, I, t):
-    """fluid_stats over particles [i0, i1) into R[t] (umax, amax, ekin, momentum (3), mass, derr) and
-    I[t] (iderr, first non-finite, first outside, its axis)."""
+def _first_bad(pos, vel, rho, fl, lo, hi, periodic, i0, i1, I, t):
+    """I[t, 1] = first fluid particle in [i0, i1) with a non-finite position, velocity or density;
+    I[t, 2], I[t, 3] = first outside [lo, hi] on a non-periodic axis, and that axis (-1: none)."""
+    for i in range(i0, i1):
+        if fl[i] == 0.0:
+            continue
+        finite = math.isfinite(rho[i])
+        for k in range(pos.shape[0]):
+            finite = finite and math.isfinite(pos[k, i]) and math.isfinite(vel[k, i])
+            if I[t, 2] < 0 and not periodic[k] and (pos[k, i] < lo[k] or pos[k, i] > hi[k]):
+                I[t, 2] = i
+                I[t, 3] = k
+        if not finite and I[t, 1] < 0:
+            I[t, 1] = i
+
+
+@njit(cache=True)
+def _reduce_block(pos, vel, vel_prev, rho, rho_prev, acc, drho, mass, fl, pos_ref, dt, euler, dlo, length,
+                  periodic, rho0, lo, hi, mode, i0, i1, R, I, t):
+    """The guard-rail reductions over fluid particles [i0, i1) into R[t] (umax, amax, ekin, momentum (3),
+    mass, derr, max |x - x_ref|^2) and I[t] (iderr, first non-finite, first outside, its axis).
+
+    mode STATS: of the current state (no displacement). mode VERLET: first advance each particle by the
+    Verlet step (module docstring; wrapped into [dlo, dlo + length) on periodic axes), then reduce over its
+    new state, and its displacement from pos_ref (minimum image on periodic axes) for the re-sort test;
+    amax is left 0 (acc is of the old state). One pass instead of three (update, displacement,
+    reductions): each of them streams the particle arrays. The loop keeps no index but the worst
+    density's: a non-finite value shows as NaN in the sum of 0 x (each value), an escape in the box of
+    the positions, and only then _first_bad looks for the particle."""
     dim = pos.shape[0]
-    umax = 0.0
-    amax = 0.0
+    u2max = 0.0
+    a2max = 0.0
     ekin = 0.0
     mx = 0.0
     my = 0.0
     mz = 0.0
     mtot = 0.0
     derr = 0.0
+    d2max = 0.0
+    nan = 0.0
+    x0, x1, y0, y1, z0, z1 = np.inf, -np.inf, np.inf, -np.inf, np.inf, -np.inf
     iderr = -1
-    bad = -1
-    out = -1
-    out_axis = -1
     for i in range(i0, i1):
         if fl[i] == 0.0:
             continue
-        u2 = 0.0
-        a2 = 0.0
-        finite = math.isfinite(rho[i])
-        for k in range(dim):
-            u2 += vel[k, i] * vel[k, i]
-            a2 += acc[k, i] * acc[k, i]
-            finite = finite and math.isfinite(pos[k, i]) and math.isfinite(vel[k, i])
-            if out < 0 and not periodic[k] and (pos[k, i] < lo[k] or pos[k, i] > hi[k]):
-                out = i
-                out_axis = k
-        mx += mass[i] * vel[0, i]
-        my += mass[i] * vel[1, i]
-        if dim == 3:
-            mz += mass[i] * vel[2, i]
-        if not finite and bad < 0:
-            bad = i
-        umax = max(umax, math.sqrt(u2))
-        amax = max(amax, math.sqrt(a2))
-        ekin += 0.5 * mass[i] * u2
-        mtot += mass[i]
+        if mode == VERLET:
+            d2 = 0.0
+            for k in range(dim):
+                v = vel[k, i]
+                x = _wrap(pos[k, i] + dt * v + 0.5 * dt * dt * acc[k, i], dlo[k], length[k], periodic[k])
+                pos[k, i] = x
+                vel[k, i] = (v if euler else vel_prev[k, i]) + (1.0 if euler else 2.0) * dt * acc[k, i]
+                vel_prev[k, i] = v
+                d = nb.min_image(x - pos_ref[k, i], length[k], periodic[k])
+                d2 += d * d
+            r = rho[i]
+            rho[i] = (r if euler else rho_prev[i]) + (1.0 if euler else 2.0) * dt * drho[i]
+            rho_prev[i] = r
+            d2max = max(d2max, d2)
+        u = vel[0, i]
+        v = vel[1, i]
+        w = vel[2, i] if dim == 3 else 0.0
+        u2 = u * u + v * v + w * w
+        if mode == STATS:
+            a2 = acc[0, i] * acc[0, i] + acc[1, i] * acc[1, i]
+            if dim == 3:
+                a2 += acc[2, i] * acc[2, i]
+            a2max = max(a2max, a2)
+        x = pos[0, i]
+        y = pos[1, i]
+        z = pos[2, i] if dim == 3 else 0.0
+        nan += 0.0 * (x + y + z + u + v + w + rho[i])
+        x0 = min(x0, x)
+        x1 = max(x1, x)
+        y0 = min(y0, y)
+        y1 = max(y1, y)
+        z0 = min(z0, z)
+        z1 = max(z1, z)
+        m = mass[i]
+        mx += m * u
+        my += m * v
+        mz += m * w
+        u2max = max(u2max, u2)
+        ekin += 0.5 * m * u2
+        mtot += m
         e = abs(rho[i] / rho0 - 1.0)
         if e > derr:
             derr = e
             iderr = i
-    R[t, 0] = umax
-    R[t, 1] = amax
+    R[t, 0] = math.sqrt(u2max)
+    R[t, 1] = math.sqrt(a2max)
     R[t, 2] = ekin
     R[t, 3] = mx
     R[t, 4] = my
     R[t, 5] = mz
     R[t, 6] = mtot
     R[t, 7] = derr
+    R[t, 8] = d2max
     I[t, 0] = iderr
-    I[t, 1] = bad
-    I[t, 2] = out
-    I[t, 3] = out_axis
+    out = False
+    for k, (b0, b1) in enumerate(((x0, x1), (y0, y1), (z0, z1))):
+        if k < dim and not periodic[k]:
+            out = out or b0 < lo[k] or b1 > hi[k]
+    if nan != 0.0 or out or not math.isfinite(u2max + a2max):
+        _first_bad(pos, vel, rho, fl, lo, hi, periodic, i0, i1, I, t)
 
 
 @njit(cache=True, parallel=True)
-def fluid_stats(pos, vel, acc, rho, mass, fl, rho0, lo, hi, periodic):
-    """Reductions over fluid particles: umax, amax, ekin, momentum (3), mass, max |rho/rho0 - 1|,
-    index of the worst density, first non-finite index, first index outside the domain, its axis.
-    In NCHUNK blocks in parallel (_stats_block, a separate function: see max_displacement), then over
-    the blocks in order."""
+def _reductions(pos, vel, vel_prev, rho, rho_prev, acc, drho, mass, fl, pos_ref, dt, euler, dlo, length,
+                periodic, rho0, lo, hi, mode):
+    """_reduce_block over NCHUNK blocks in parallel (a separate function: see max_displacement), then
+    over the blocks in order. Returns umax, amax, ekin, momentum (3), mass, max |rho/rho0 - 1|, index of
+    the worst density, first non-finite index, first index outside [lo, hi], its axis, max displacement."""
     n = pos.shape[1]
     nc = max(min(NCHUNK, n), 1)
-    R = np.zeros((nc, 8))
+    R = np.zeros((nc, 9))
     I = np.full((nc, 4), -1)
     for t in prange(nc):
-        _stats_block(pos, vel, acc, rho, mass, fl, rho0, lo, hi, periodic, t * n // nc, (t + 1) * n // nc, R, I, t)
+        _reduce_block(pos, vel, vel_prev, rho, rho_prev, acc, drho, mass, fl, pos_ref, dt, euler, dlo, length,
+                      periodic, rho0, lo, hi, mode, t * n // nc, (t + 1) * n // nc, R, I, t)
     # combine the blocks in order
-    r = np.zeros(8)
+    r = np.zeros(9)
     idx = np.full(4, -1)
     for b in range(nc):
         r[0] = max(r[0], R[b, 0])
         r[1] = max(r[1], R[b, 1])
+        r[8] = max(r[8], R[b, 8])
         for q in range(2, 7):
             r[q] += R[b, q]
         if R[b, 7] > r[7]:
@@ -214,7 +251,37 @@ def fluid_stats(pos, vel, acc, rho, mass, fl, rho0, lo, hi, periodic):
         if idx[2] < 0 and I[b, 2] >= 0:
             idx[2] = I[b, 2]
             idx[3] = I[b, 3]
-    return r[0], r[1], r[2], r[3:6].copy(), r[6], r[7], idx[0], idx[1], idx[2], idx[3]
+    return (r[0], r[1], r[2], r[3:6].copy(), r[6], r[7], idx[0], idx[1], idx[2], idx[3], math.sqrt(r[8]))
+
+
+def fluid_stats(pos, vel, acc, rho, mass, fl, rho0, lo, hi, periodic):
+    """The guard-rail reductions of the current state (_reductions, mode STATS), without the displacement."""
+    z = np.zeros(3)
+    return _reductions(pos, vel, vel, rho, rho, acc, rho, mass, fl, pos, 0.0, True, z, z, periodic, rho0, lo,
+                       hi, STATS)[:10]
+
+
+@njit(cache=True)
+def _max_accel2(acc, fl, i0, i1):
+    m = 0.0
+    for i in range(i0, i1):
+        if fl[i] > 0.0:
+            a2 = 0.0
+            for k in range(acc.shape[0]):
+                a2 += acc[k, i] * acc[k, i]
+            m = max(m, a2)
+    return m
+
+
+@njit(cache=True, parallel=True)
+def max_acceleration(acc, fl):
+    """max over fluid particles of |a| (the rest of the reductions came with the Verlet update)."""
+    n = acc.shape[1]
+    nc = max(min(NCHUNK, n), 1)
+    a2 = np.zeros(nc)
+    for t in prange(nc):
+        a2[t] = _max_accel2(acc, fl, t * n // nc, (t + 1) * n // nc)
+    return math.sqrt(a2.max())
 
 
 @njit(cache=True)
@@ -366,27 +433,28 @@ class Simulation:
         self.disp = 0.0 if fresh else max_displacement(P.pos, ref, P.fl, G.length, G.periodic)
         self.sorts += 1
 
-    def update_cells(self):
+    def update_cells(self, disp=None):
         """Sort when the cells are missing or some particle moved (1 + SKIN) H - H over 2 since the last
         sort; otherwise keep the cells and record the displacement (the pair pass widens its x windows
-        by twice it)."""
+        by twice it). disp: that displacement if known (the Verlet step's reductions measure it)."""
         P, G = self.P, self.grid
         if self.start is None:
             self.sort(self.pos_ref)  # None: a new run; else a restored checkpoint
             return
-        self.disp = max_displacement(P.pos, self.pos_ref, P.fl, G.length, G.periodic)
+        self.disp = max_displacement(P.pos, self.pos_ref, P.fl, G.length, G.periodic) if disp is None else disp
         if self.resort_always or 2.0 * self.disp >= self.margin:
             self.sort()
 
-    def evaluate(self, timings=None):
+    def evaluate(self, timings=None, disp=None):
         """Cells (update_cells), then density (summation), EOS, walls, normals, forces: fills acc, drho.
 
-        `timings`: a dict to which the seconds of each stage are added (sph.bench's profile)."""
+        `timings`: a dict to which the seconds of each stage are added (sph.bench's profile); disp: the
+        displacement since the last sort if known (update_cells)."""
         P, G, m, prm = self.P, self.grid, self.mod, self.prm
         clock = time.perf_counter if timings is not None else None
         if clock:
             t0 = clock()
-        self.update_cells()
+        self.update_cells(disp)
         if clock:
             t1 = clock()
             timings["sort"] = timings.get("sort", 0.0) + t1 - t0
@@ -427,13 +495,14 @@ class Simulation:
             timings["interactions"] = timings.get("interactions", 0.0) + clock() - t0
 
     # ---- time stepping ---------------------------------------------------------------------------
+    _STATS = ("umax", "amax", "ekin", "momentum", "mass", "density_error", "i_density", "i_nonfinite",
+              "i_outside", "outside_axis")
+
     def update_stats(self):
         P = self.P
         s = fluid_stats(P.pos, P.vel, self.acc, P.rho, P.mass, P.fl, self.scene["fluid"]["rho0"],
                         self.lo_escape, self.hi_escape, self.periodic)
-        keys = ("umax", "amax", "ekin", "momentum", "mass", "density_error", "i_density", "i_nonfinite",
-                "i_outside", "outside_axis")
-        self.stats = dict(zip(keys, s))
+        self.stats = dict(zip(self._STATS, s))
         return self.stats
 
     def check(self):
@@ -499,14 +568,38 @@ class Simulation:
             self.evaluate()
             kick(P.vel, self.acc, P.rho, self.drho, P.fl, 0.5 * dt, False)
         else:
-            euler = self.steps % VERLET_EULER_EVERY == 0
-            verlet_update(P.pos, P.vel, self.vel_prev, P.rho, self.rho_prev, self.acc, self.drho, P.fl,
-                          dt, euler, self.lo, self.length, self.periodic)
-            self.evaluate()
+            self.verlet_step(dt)
+            return
         self.t += dt
         self.steps += 1
         self.update_stats()
         self.check()  # also on output steps: a bad state must not be written as an output / last good
+
+    def verlet_step(self, dt, timings=None):
+        """The Verlet step (module docstring) in one pass with the guard-rail reductions and the
+        displacement (_reductions, mode VERLET); the state is checked before the evaluation and the
+        accelerations after it. `timings`: as in evaluate(), plus "update" and "stats"."""
+        P = self.P
+        euler = self.steps % VERLET_EULER_EVERY == 0
+        t0 = time.perf_counter()
+        r = _reductions(P.pos, P.vel, self.vel_prev, P.rho, self.rho_prev, self.acc, self.drho, P.mass, P.fl,
+                        self.pos_ref, dt, euler, self.lo, self.length, self.periodic, self.scene["fluid"]["rho0"],
+                        self.lo_escape, self.hi_escape, VERLET)
+        self.t += dt
+        self.steps += 1
+        amax = self.stats["amax"]  # of the last state: finite, or the last step had stopped
+        self.stats = dict(zip(self._STATS, r[:10]))
+        self.stats["amax"] = amax
+        self.check()  # also on output steps: a bad state must not be written as an output / last good
+        if timings is not None:
+            timings["update"] = time.perf_counter() - t0
+        self.evaluate(timings, disp=r[10])
+        t0 = time.perf_counter()
+        self.stats["amax"] = max_acceleration(self.acc, P.fl)
+        if not math.isfinite(self.stats["amax"]):
+            self.check()
+        if timings is not None:
+            timings["stats"] = time.perf_counter() - t0
 
     def diagnostics_row(self):
         s = self.stats
