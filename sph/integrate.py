@@ -462,6 +462,7 @@ class Simulation:
         b = self._buf
         prr, irho, wsurf = b["prr"], b["irho"], b["wsurf"]
         cells = (self.start, G.lo, G.cell, G.ncell)
+        wx = self.prm[0] + 2.0 * self.disp  # x window of the pair passes (sph.step_template._window)
         if not self.continuity:
             m.density_summation(P.pos, P.mass, P.fl, P.rho, P.p, prr, irho, *cells, self.cap, prm)
         else:
@@ -477,8 +478,11 @@ class Simulation:
             timings["walls"] = timings.get("walls", 0.0) + t1 - t0
             t0 = t1
         if self.has_st or self.has_shift:
-            m.colour_normals(P.pos, P.mass, P.rho, irho, P.fl, *cells, self.cap, prm, self.nhat, self.nmag,
-                             wsurf, self.shift)
+            self.nhat.fill(0.0)
+            self.shift.fill(0.0)
+            m.colour_pairs(P.pos, P.mass, irho, P.fl, self.start, G.ncell, self.strips, prm, wx, self.nhat,
+                           self.shift)
+            m.colour_finish(P.fl, prm, self.nhat, self.nmag, wsurf, self.shift)
         if clock:
             t1 = clock()
             timings["normals"] = timings.get("normals", 0.0) + t1 - t0
@@ -486,8 +490,8 @@ class Simulation:
         if self.renormalised_gradient:
             m.density_gradient(P.pos, P.mass, P.rho, irho, P.fl, *cells, self.cap, prm, b["grho"])
         m.init_rates(P.fl, prm, self.acc, self.drho)
-        m.pair_rates(P.pos, P.vel, P.rho, prr, irho, P.mass, P.fl, self.start, G.ncell, self.strips, prm,
-                     self.prm[0] + 2.0 * self.disp, b["grho"], self.acc, self.drho)
+        m.pair_rates(P.pos, P.vel, P.rho, prr, irho, P.mass, P.fl, self.start, G.ncell, self.strips, prm, wx,
+                     b["grho"], self.acc, self.drho)
         if self.has_st:
             m.surface_forces(P.pos, P.rho, irho, P.mass, P.fl, self.nhat, self.nmag, wsurf, *cells, self.cap,
                              prm, self.acc)

@@ -77,7 +77,8 @@ def _solver_hash():
 
 def build_step(scene_or_cfg):
     """The step module for a scene (or a `config` dict): functions equation_of_state, density_summation,
-    wall_extrapolation, colour_normals, interactions."""
+    wall_extrapolation, colour_pairs, colour_finish, density_gradient, init_rates, pair_rates,
+    surface_forces (sph/step_template.py)."""
     cfg = scene_or_cfg if isinstance(scene_or_cfg, dict) else config(scene_or_cfg)
     src = _source(cfg)
     key = hashlib.sha256((src + _solver_hash()).encode()).hexdigest()[:16]

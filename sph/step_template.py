@@ -28,7 +28,7 @@ Equations (r_ij = r_i - r_j, grad W_ij = F_ij r_ij with F_ij = W'(r)/r, V_j = m_
               n_s = sum_j w_j f(q_ij) / (I H^(d-1)) the surface number density (I: sph.scheme.
               surface_kernel_integral); |kappa| <= (d - 1)/h.
               Mueller et al. 2003: a_i = -sigma lap(c)_i n_i/|n_i| / rho_i, lap(c)_i = sum_j V_j lap W_ij.
-- shifting    Sun et al. 2017 (see colour_normals), applied to positions after each step.
+- shifting    Sun et al. 2017 (see colour_finish), applied to positions after each step.
 - walls       Adami, Hu & Adams 2012: p_w = (sum_f p_f W_wf + g.sum_f rho_f r_wf W_wf)/sum_f W_wf,
               clipped below at p_b, rho_w from the inverse EOS, ghost velocity 2 v_w - vtilde (no slip) or vtilde (free slip).
 """
@@ -341,81 +341,6 @@ def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell,
                 vel[k, w] = 0.0
         prr[w] = pw / (rw * rw)
         irho[w] = 1.0 / rw
-
-
-@njit(cache=True, parallel=True, fastmath=PAIR_MATH)
-def colour_normals(pos, mass, rho, irho, fl, start, lo, cell, ncell, cap, prm, nhat, nmag, wsurf, shift):
-    """Colour gradient n_i = sum_j V_j grad W_ij over fluid j: unit normal nhat (into the fluid), |n|,
-    and the surface weight w(|n|) of the surface tension (wsurf).
-
-    With SHIFT, also the direction of the particle shift of Sun et al. 2017 (delta+-SPH), over fluid and
-    wall j: shift_i = -(2h)^2 sum_j (1 + R (W_ij/W(dx))^4) V_j grad W_ij, R = 0.2, with its normal
-    component removed where |n| h > the free-surface threshold (the surface may not be shifted across
-    itself). The step applies dr_i = C (|u|max dt / h) shift_i, i.e. Sun's CFL Ma (2h)^2 for C = 1.
-    """
-    H = prm[I_H]
-    H2 = H * H
-    h = prm[I_h]
-    L = prm[I_L:I_L + 3]
-    thr = prm[I_THR] / h
-    cg = SG / H ** (DIM + 1)
-    w_dx = W_F(prm[I_DX] / H)
-    n = rho.shape[0]
-    for t in prange(min(NCHUNK, n)):
-        buf = np.empty(cap, dtype=np.int64)
-        i0, i1 = _block(t, n)
-        for i in range(i0, i1):
-            nx = 0.0
-            ny = 0.0
-            nz = 0.0
-            sx = 0.0
-            sy = 0.0
-            sz = 0.0
-            if fl[i] > 0.0:
-                nh = _hits(pos, fl, i, OTHERS, buf, start, lo, cell, ncell, L, H2)
-                for k in range(nh):
-                    j = buf[k]
-                    dx, dy, dz, r2 = _sep(pos, i, j, L)
-                    r = math.sqrt(r2)
-                    q = r / H
-                    F = _grad(r, q, cg, H) * mass[j] * irho[j]
-                    fj = fl[j]
-                    nx += fj * F * dx
-                    ny += fj * F * dy
-                    nz += fj * F * dz
-                    if SHIFT:
-                        wr = W_F(q) / w_dx
-                        wr *= wr
-                        fs = F * (1.0 + 0.2 * wr * wr)
-                        sx += fs * dx
-                        sy += fs * dy
-                        sz += fs * dz
-            m = math.sqrt(nx * nx + ny * ny + nz * nz)
-            nmag[i] = m
-            wsurf[i] = _surface_weight(m, thr) * fl[i] if ST != 0 else 0.0
-            inv = 1.0 / m if m > 0.0 else 0.0
-            nhat[0, i] = nx * inv
-            nhat[1, i] = ny * inv
-            if DIM == 3:
-                nhat[2, i] = nz * inv
-            if SHIFT:
-                c = -4.0 * h * h
-                sx *= c
-                sy *= c
-                sz *= c
-                if m * h > prm[I_SHIFT_FS]:
-                    d = sx * nhat[0, i] + sy * nhat[1, i]
-                    if DIM == 3:
-                        d += sz * nhat[2, i]
-                    sx -= d * nhat[0, i]
-                    sy -= d * nhat[1, i]
-                    if DIM == 3:
-                        sz -= d * nhat[2, i]
-                shift[0, i] = sx
-                shift[1, i] = sy
-                if DIM == 3:
-                    shift[2, i] = sz
-
 
 
 @njit(cache=True, parallel=True)
@@ -754,9 +679,152 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
 
 
 @njit(cache=True, parallel=True, fastmath=PAIR_MATH)
+def colour_pairs(pos, mass, irho, fl, start, ncell, strips, prm, wx, nsum, ssum):
+    """Colour gradient n_i = sum_j V_j grad W_ij over fluid j into nsum, and with SHIFT the sum of Sun
+    et al. 2017 over fluid and wall j, sum_j (1 + R (W_ij/W(dx))^4) V_j grad W_ij, R = 0.2, into ssum.
+
+    Each pair once, in the loop of pair_rates (half stencil, x windows, strips in two phases: see there,
+    also on aliases): grad W_ji = -grad W_ij, so the pair adds V_j F_ij r_ij to i and -V_i F_ij r_ij to
+    j. nsum, ssum are 0 on entry; colour_finish turns the sums into normals, weights and the shift."""
+    H = prm[I_H]
+    iH = 1.0 / H
+    L = prm[I_L:I_L + 3]
+    cg = SG / H ** (DIM + 1)
+    iw_dx = 1.0 / W_F(prm[I_DX] / H)
+    nx = ncell[0]
+    ny = ncell[1]
+    ns = strips.shape[0] - 1
+    px = pos[0]
+    py = pos[1]
+    pz = pos[DIM - 1]
+    nsx = nsum[0]
+    nsy = nsum[1]
+    nsz = nsum[DIM - 1]
+    ssx = ssum[0]
+    ssy = ssum[1]
+    ssz = ssum[DIM - 1]
+    scratch = np.zeros((ns, NSCR), dtype=np.int64)
+    for phase in range(2):
+        for s2 in prange((ns - phase + 1) // 2):
+            s = 2 * s2 + phase
+            for c in range(strips[s], strips[s + 1]):
+                if start[c + 1] == start[c]:
+                    continue
+                cx = c % nx
+                cy = (c // nx) % ny
+                cz = c // (nx * ny) if DIM == 3 else 0
+                for k in range(2 * NFROW):
+                    scratch[s, k] = 0
+                for i in range(start[c], start[c + 1]):
+                    xi = px[i]
+                    yi = py[i]
+                    zi = pz[i] if DIM == 3 else 0.0
+                    fi = fl[i]
+                    vi = mass[i] * irho[i]
+                    ax = 0.0
+                    ay = 0.0
+                    az = 0.0
+                    bx = 0.0
+                    by = 0.0
+                    bz = 0.0
+                    for row in range(NFROW):
+                        for rx in range(NSX):
+                            _frun(row, rx, i, c, cx, cy, cz, start, ncell, scratch, s)
+                            if not PX:
+                                _window(row, xi, wx, px, scratch, s)
+                            j0 = scratch[s, JR]
+                            j1 = scratch[s, JR + 1]
+                            for jj in range(j1 - j0):
+                                j = np.uint64(j0) + np.uint64(jj)
+                                dx = min_image(xi - px[j], L[0], PX)
+                                dy = min_image(yi - py[j], L[1], PY)
+                                dz = 0.0
+                                if DIM == 3:
+                                    dz = min_image(zi - pz[j], L[2], PZ)
+                                r = math.sqrt(dx * dx + dy * dy + dz * dz)
+                                q = r * iH
+                                F = _grad_masked(r, q, cg, H)
+                                fj = fl[j]
+                                vj = mass[j] * irho[j]
+                                gi = F * fj * vj  # colour of fluid j seen by i
+                                gj = F * fi * vi
+                                ax += gi * dx
+                                ay += gi * dy
+                                az += gi * dz
+                                nsx[j] -= gj * dx
+                                nsy[j] -= gj * dy
+                                if DIM == 3:
+                                    nsz[j] -= gj * dz
+                                if SHIFT:
+                                    wr = W_F(q) * iw_dx
+                                    wr *= wr
+                                    fs = F * (1.0 + 0.2 * wr * wr)
+                                    bx += fs * vj * dx
+                                    by += fs * vj * dy
+                                    bz += fs * vj * dz
+                                    ssx[j] -= fs * vi * dx
+                                    ssy[j] -= fs * vi * dy
+                                    if DIM == 3:
+                                        ssz[j] -= fs * vi * dz
+                    nsx[i] += ax
+                    nsy[i] += ay
+                    if DIM == 3:
+                        nsz[i] += az
+                    if SHIFT:
+                        ssx[i] += bx
+                        ssy[i] += by
+                        if DIM == 3:
+                            ssz[i] += bz
+
+
+@njit(cache=True, parallel=True)
+def colour_finish(fl, prm, nhat, nmag, wsurf, shift):
+    """From the sums of colour_pairs (in nhat, shift): |n|, the unit normal nhat (into the fluid), the
+    surface weight w(|n|) of the surface tension (wsurf), 0 for walls.
+
+    With SHIFT, the direction of the particle shift of Sun et al. 2017 (delta+-SPH):
+    shift_i = -(2h)^2 sum_j (1 + R (W_ij/W(dx))^4) V_j grad W_ij, with its normal component removed where
+    |n| h > the free-surface threshold (the surface may not be shifted across itself). The step applies
+    dr_i = C (|u|max dt / h) shift_i, i.e. Sun's CFL Ma (2h)^2 for C = 1."""
+    h = prm[I_h]
+    thr = prm[I_THR] / h
+    for i in prange(fl.shape[0]):
+        f = fl[i]
+        nx = f * nhat[0, i]
+        ny = f * nhat[1, i]
+        nz = f * nhat[2, i] if DIM == 3 else 0.0
+        m = math.sqrt(nx * nx + ny * ny + nz * nz)
+        nmag[i] = m
+        wsurf[i] = _surface_weight(m, thr) * f if ST != 0 else 0.0
+        inv = 1.0 / m if m > 0.0 else 0.0
+        nhat[0, i] = nx * inv
+        nhat[1, i] = ny * inv
+        if DIM == 3:
+            nhat[2, i] = nz * inv
+        if SHIFT:
+            c = -4.0 * h * h * f
+            sx = c * shift[0, i]
+            sy = c * shift[1, i]
+            sz = c * shift[2, i] if DIM == 3 else 0.0
+            if m * h > prm[I_SHIFT_FS]:
+                d = sx * nhat[0, i] + sy * nhat[1, i]
+                if DIM == 3:
+                    d += sz * nhat[2, i]
+                sx -= d * nhat[0, i]
+                sy -= d * nhat[1, i]
+                if DIM == 3:
+                    sz -= d * nhat[2, i]
+            shift[0, i] = sx
+            shift[1, i] = sy
+            if DIM == 3:
+                shift[2, i] = sz
+
+
+@njit(cache=True, parallel=True, fastmath=PAIR_MATH)
 def surface_forces(pos, rho, irho, mass, fl, nhat, nmag, wsurf, start, lo, cell, ncell, cap, prm, acc):
     """Surface tension of the scene's model (module docstring), added to acc of fluid particles; needs
-    colour_normals first. Not pair-symmetric (curvature fits are per particle): a gather per particle."""
+    colour_pairs and colour_finish first. Not pair-symmetric (curvature fits are per particle): a gather per
+    particle."""
     H = prm[I_H]
     h = prm[I_h]
     H2 = H * H
