@@ -154,6 +154,7 @@ def _reduce_block(pos, vel, vel_prev, rho, rho_prev, acc, drho, mass, fl, pos_re
     derr = 0.0
     d2max = 0.0
     nan = 0.0
+    anan = 0.0  # NaN if some |a|^2 is (max() skips NaN)
     x0, x1, y0, y1, z0, z1 = np.inf, -np.inf, np.inf, -np.inf, np.inf, -np.inf
     iderr = -1
     for i in range(i0, i1):
@@ -182,6 +183,7 @@ def _reduce_block(pos, vel, vel_prev, rho, rho_prev, acc, drho, mass, fl, pos_re
             if dim == 3:
                 a2 += acc[2, i] * acc[2, i]
             a2max = max(a2max, a2)
+            anan += 0.0 * a2
         x = pos[0, i]
         y = pos[1, i]
         z = pos[2, i] if dim == 3 else 0.0
@@ -204,7 +206,7 @@ def _reduce_block(pos, vel, vel_prev, rho, rho_prev, acc, drho, mass, fl, pos_re
             derr = e
             iderr = i
     R[t, 0] = math.sqrt(u2max)
-    R[t, 1] = math.sqrt(a2max)
+    R[t, 1] = math.sqrt(a2max) + anan
     R[t, 2] = ekin
     R[t, 3] = mx
     R[t, 4] = my
@@ -225,8 +227,9 @@ def _reduce_block(pos, vel, vel_prev, rho, rho_prev, acc, drho, mass, fl, pos_re
 def _reductions(pos, vel, vel_prev, rho, rho_prev, acc, drho, mass, fl, pos_ref, dt, euler, dlo, length,
                 periodic, rho0, lo, hi, mode):
     """_reduce_block over NCHUNK blocks in parallel (a separate function: see max_displacement), then
-    over the blocks in order. Returns umax, amax, ekin, momentum (3), mass, max |rho/rho0 - 1|, index of
-    the worst density, first non-finite index, first index outside [lo, hi], its axis, max displacement."""
+    over the blocks in order. Returns umax, amax (inf if some |a| is not finite), ekin, momentum (3), mass,
+    max |rho/rho0 - 1|, index of the worst density, first non-finite index, first index outside [lo, hi],
+    its axis, max displacement."""
     n = pos.shape[1]
     nc = max(min(NCHUNK, n), 1)
     R = np.zeros((nc, 9))
@@ -237,9 +240,11 @@ def _reductions(pos, vel, vel_prev, rho, rho_prev, acc, drho, mass, fl, pos_ref,
     # combine the blocks in order
     r = np.zeros(9)
     idx = np.full(4, -1)
+    afinite = True
     for b in range(nc):
         r[0] = max(r[0], R[b, 0])
         r[1] = max(r[1], R[b, 1])
+        afinite = afinite and math.isfinite(R[b, 1])
         r[8] = max(r[8], R[b, 8])
         for q in range(2, 7):
             r[q] += R[b, q]
@@ -251,6 +256,8 @@ def _reductions(pos, vel, vel_prev, rho, rho_prev, acc, drho, mass, fl, pos_ref,
         if idx[2] < 0 and I[b, 2] >= 0:
             idx[2] = I[b, 2]
             idx[3] = I[b, 3]
+    if not afinite:
+        r[1] = np.inf
     return (r[0], r[1], r[2], r[3:6].copy(), r[6], r[7], idx[0], idx[1], idx[2], idx[3], math.sqrt(r[8]))
 
 
@@ -263,25 +270,29 @@ def fluid_stats(pos, vel, acc, rho, mass, fl, rho0, lo, hi, periodic):
 
 @njit(cache=True)
 def _max_accel2(acc, fl, i0, i1):
+    """max |a|^2 over fluid particles [i0, i1), NaN if one is NaN (max() alone would skip it)."""
     m = 0.0
+    nan = 0.0
     for i in range(i0, i1):
         if fl[i] > 0.0:
             a2 = 0.0
             for k in range(acc.shape[0]):
                 a2 += acc[k, i] * acc[k, i]
             m = max(m, a2)
-    return m
+            nan += 0.0 * a2
+    return m + nan
 
 
 @njit(cache=True, parallel=True)
 def max_acceleration(acc, fl):
-    """max over fluid particles of |a| (the rest of the reductions came with the Verlet update)."""
+    """max over fluid particles of |a| (the rest of the reductions came with the Verlet update); inf if
+    some |a| is not finite."""
     n = acc.shape[1]
     nc = max(min(NCHUNK, n), 1)
     a2 = np.zeros(nc)
     for t in prange(nc):
         a2[t] = _max_accel2(acc, fl, t * n // nc, (t + 1) * n // nc)
-    return math.sqrt(a2.max())
+    return math.sqrt(a2.max()) if np.isfinite(a2).all() else np.inf
 
 
 @njit(cache=True)
@@ -513,8 +524,11 @@ class Simulation:
         s, P, nu = self.stats, self.P, self.scene["numerics"]
         where = dict(step=self.steps, t=self.t)
         if s["i_nonfinite"] >= 0 or not math.isfinite(s["amax"]):
-            i = max(s["i_nonfinite"], 0)
-            raise Unstable(f"non-finite position, velocity or density at step {self.steps}, t = {self.t:.6g} s "
+            i, what = s["i_nonfinite"], "position, velocity or density"
+            if i < 0:
+                bad = np.flatnonzero((P.fl > 0.0) & ~np.isfinite((self.acc ** 2).sum(axis=0)))
+                i, what = (int(bad[0]) if bad.size else 0), "acceleration"
+            raise Unstable(f"non-finite {what} at step {self.steps}, t = {self.t:.6g} s "
                            f"(particle id {P.ids[i]})", quantity="nonfinite", ids=[int(P.ids[i])], **where)
         if s["i_outside"] >= 0:
             i, k = s["i_outside"], s["outside_axis"]

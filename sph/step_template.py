@@ -450,6 +450,15 @@ def _window(row, xi, wx, px, ws, s):
 
 
 @njit(inline="always")
+def _pair_run(row, rx, i, c, cx, cy, cz, start, ncell, xi, wx, px, ws, s):
+    """The candidates [ws[s, JR], ws[s, JR + 1]) of run rx of half-stencil row `row` for particle i: _frun,
+    then (x not periodic) its x window, _window. The pair passes' inner loops run over them."""
+    _frun(row, rx, i, c, cx, cy, cz, start, ncell, ws, s)
+    if not PX:
+        _window(row, xi, wx, px, ws, s)
+
+
+@njit(inline="always")
 def _grad_masked(r, q, cg, H):
     """F = W'(r)/r, and 0 for r >= H without a branch (Wendland: t = max(1 - q, 0))."""
     if GRAD_WENDLAND:
@@ -484,7 +493,13 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
     vector loop with run-time overlap checks of every stored array against every loaded one, at each run
     (~12 % of this pass). So in the body: scratch arrays are made outside it and indexed with the strip, and no
     inlined helper returns a tuple (a tuple counts as a mutable alias): _frun and _window write into the
-    strip's scratch row, the series come as two scalar functions."""
+    strip's scratch row, the series come as two scalar functions.
+
+    Cost (sph.bench, 100k fluid particles in 2D, h = 1.3 dx: 10 pairs per particle, 22.3 candidates in 1.96
+    runs): ~50 vector instructions per 4 candidates at ~2 per cycle, 2.6 ns per candidate on one thread,
+    plus ~1.5 ms of window and loop set-up per 100k particles. What limits it: 45 % of the candidates are
+    neighbours (the x windows are 2H wide over rows of (1 + SKIN) H), and sqrt and the viscosity's
+    division are not (measured: removing either changes nothing)."""
     H = prm[I_H]
     h = prm[I_h]
     iH = 1.0 / H
@@ -556,9 +571,7 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
                     nbig = 0
                     for row in range(NFROW):
                         for sx in range(NSX):
-                            _frun(row, sx, i, c, cx, cy, cz, start, ncell, scratch, s)
-                            if not PX:
-                                _window(row, xi, wx, px, scratch, s)
+                            _pair_run(row, sx, i, c, cx, cy, cz, start, ncell, xi, wx, px, scratch, s)
                             j0 = scratch[s, JR]
                             j1 = scratch[s, JR + 1]
                             for jj in range(j1 - j0):
@@ -729,9 +742,7 @@ def colour_pairs(pos, mass, irho, fl, start, ncell, strips, prm, wx, nsum, ssum)
                     bz = 0.0
                     for row in range(NFROW):
                         for rx in range(NSX):
-                            _frun(row, rx, i, c, cx, cy, cz, start, ncell, scratch, s)
-                            if not PX:
-                                _window(row, xi, wx, px, scratch, s)
+                            _pair_run(row, rx, i, c, cx, cy, cz, start, ncell, xi, wx, px, scratch, s)
                             j0 = scratch[s, JR]
                             j1 = scratch[s, JR + 1]
                             for jj in range(j1 - j0):

@@ -116,6 +116,22 @@ def test_guard_nonfinite(tmp_path):
     assert summary["unstable"]["step"] == 31
 
 
+def test_guard_nonfinite_acceleration(tmp_path):
+    """A NaN that only the evaluation sees (a wall particle's position: walls are not in the state's
+    reductions) stops the step that computes it, as a non-finite acceleration of a fluid neighbour."""
+    def nan_wall(sim):
+        w = np.flatnonzero(sim.P.fl == 0)
+        sim.P.pos[0, w[np.argmin(sim.P.pos[1, w] ** 2 + sim.P.pos[0, w] ** 2)]] = np.nan  # the corner x- y-
+
+    sc = _small_dam()
+    summary, sim = run_scene(sc, tmp_path, progress=False, on_step=_inject(30, nan_wall))
+    _assert_detected(summary, tmp_path, "nonfinite")
+    assert summary["unstable"]["step"] == 31
+    assert "non-finite acceleration" in summary["status_reason"]
+    i = np.flatnonzero(sim.P.ids == summary["unstable"]["ids"][0])[0]
+    assert sim.P.fl[i] > 0 and not np.isfinite(sim.acc[:, i]).all()
+
+
 def test_guard_escape_through_a_wall(tmp_path):
     ids = {}
 
