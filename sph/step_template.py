@@ -491,9 +491,10 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx
     Aliases: Numba marks the array arguments of a prange body `noalias` for LLVM only if the body makes
     no alias of its own (numba/parfors/parfor_lowering.py: has_aliases), and without it LLVM guards the
     vector loop with run-time overlap checks of every stored array against every loaded one, at each run
-    (~12 % of this pass). So in the body: scratch arrays are made outside it and indexed with the strip, and no
-    inlined helper returns a tuple (a tuple counts as a mutable alias): _frun and _window write into the
-    strip's scratch row, the series come as two scalar functions.
+    (measured: 10.0 ms of this pass on 1 thread with them, 6.2 ms without). So in the body: no inlined
+    helper returns a tuple and no view of an array is taken (either counts as an alias): _frun and _window
+    write into scratch[s, :], an array made outside the body and indexed with the strip, and the series
+    come as two scalar functions (NUMBA_DEBUG_ARRAY_OPT=1 prints "No aliases found" for each pass).
 
     Cost (sph.bench, 100k fluid particles in 2D, h = 1.3 dx: 10 pairs per particle, 22.3 candidates in 1.96
     runs): ~50 vector instructions per 4 candidates at ~2 per cycle, 2.6 ns per candidate on one thread,
