@@ -103,9 +103,9 @@ def _count_pairs(pos, fl, start, lo, cell, ncell, H):
 
 def _candidates(sim):
     """Candidates (i, j) the pair pass evaluates (half stencil, x windows with their padding: the step's
-    own _frun and _window) and the number of contiguous runs they come in, for the current cells; 2D,
-    x not periodic."""
-    frun, window, JR, NSCR = sim.mod._frun, sim.mod._window, sim.mod.JR, sim.mod.NSCR
+    own _pair_run) and the number of contiguous runs they come in, for the current cells; 2D, x not
+    periodic."""
+    pair_run, JR, NSCR = sim.mod._pair_run, sim.mod.JR, sim.mod.NSCR
 
     @njit
     def count(px, start, ncell, wx):
@@ -119,13 +119,12 @@ def _candidates(sim):
             ws[:] = 0
             for i in range(start[c], start[c + 1]):
                 for row in range(2):
-                    frun(row, 0, i, c, cx, cy, 0, start, ncell, ws, 0)
-                    window(row, px[i], wx, px, ws, 0)
+                    pair_run(row, 0, i, c, cx, cy, 0, start, ncell, px[i], wx, px, ws, 0)
                     tot += ws[0, JR + 1] - ws[0, JR]
                     runs += ws[0, JR + 1] > ws[0, JR]
         return tot, runs
 
-    return count(sim.P.pos[0], sim.start, sim.grid.ncell, sim.prm[0] + 2.0 * sim.disp)
+    return count(sim.P.pos[0], sim.start, sim.grid.ncell, sim.x_window())
 
 
 def _prepared(scene, particles=None):

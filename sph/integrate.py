@@ -456,6 +456,11 @@ class Simulation:
         if self.resort_always or 2.0 * self.disp >= self.margin:
             self.sort()
 
+    def x_window(self):
+        """Half-width of the pair passes' x windows (sph.step_template._window): H + 2 (max displacement
+        since the last sort)."""
+        return self.prm[0] + 2.0 * self.disp
+
     def evaluate(self, timings=None, disp=None):
         """Cells (update_cells), then density (summation), EOS, walls, normals, forces: fills acc, drho.
 
@@ -473,7 +478,7 @@ class Simulation:
         b = self._buf
         prr, irho, wsurf = b["prr"], b["irho"], b["wsurf"]
         cells = (self.start, G.lo, G.cell, G.ncell)
-        wx = self.prm[0] + 2.0 * self.disp  # x window of the pair passes (sph.step_template._window)
+        wx = self.x_window()
         if not self.continuity:
             m.density_summation(P.pos, P.mass, P.fl, P.rho, P.p, prr, irho, *cells, self.cap, prm)
         else:
