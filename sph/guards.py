@@ -14,7 +14,13 @@ from numba import njit, prange
 from . import neighbours as nb
 from .state import FLUID, extended_box
 
-WALL_TOLERANCE = 0.25  # dx: how far past a wall face a fluid particle centre may be before it "went through"
+# dx: how far past a wall face a fluid particle centre may be before it "went through": the first layer of
+# wall particles (dx/2 past the face). In front of it the Adami wall still holds the particle: a lone
+# free-surface particle sliding down a wall (p ~ 0, its own slight tension against the wall's ~0 pressure)
+# was measured to reach 0.354 dx past the face and return into the fluid (dam_break_2d, a/dx 20, cubic
+# spline, delta_eta 0.1, particle 285, t = 0.175-0.24 s), where a rail at dx/4 had stopped a healthy run
+# at t = 0.181 s; the same creep stopped dam_break_2d at a/dx 160 (delta_eta 0.1) at t = 0.19 s.
+WALL_TOLERANCE = 0.5
 NCHUNK = 64  # blocks of the parallel reductions (a fixed number: the sums do not depend on the threads)
 STATS, VERLET = 0, 1  # modes of _reduce_block
 # what _reductions returns, less the displacement
@@ -32,8 +38,8 @@ class Unstable(RuntimeError):
 
 def escape_limits(scene):
     """The box (3 components) a fluid particle centre must stay in: the domain, grown on a wall face by
-    WALL_TOLERANCE dx (a centre grazing the wall surface by a few microns has not gone through it; one a
-    quarter spacing in has), on an open face by nothing."""
+    WALL_TOLERANCE dx (a centre between the face and the first layer of wall particles is still held by
+    the wall; one at that layer has gone through), on an open face by nothing."""
     lo, hi = np.zeros(3), np.zeros(3)
     lo[: scene.dim], hi[: scene.dim] = extended_box(scene, WALL_TOLERANCE * scene.dx)
     return lo, hi

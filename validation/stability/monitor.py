@@ -11,8 +11,8 @@
                      closer than 0.5 dx (pairing in the bulk, not an isolated pair in a spray)
 - min_wall_dx        min over outputs of the smallest fluid-wall particle distance / dx (wall penetration)
 - n_nonfinite        fluid particles with a NaN/inf position, velocity or density, over outputs
-- n_outside          fluid particles outside the domain on a non-periodic axis (through a wall: more than dx/4
-                     past its face, as the guard rail), over outputs
+- n_outside          fluid particles outside the domain on a non-periodic axis (through a wall: dx/2 past its face,
+                     the first wall layer, as the guard rail), over outputs
 - spurious_velocity  max |u|/sqrt(g H) over outputs after `[setup] settle` s (H: fluid depth at t = 0)
 - pressure_noise     at t_end, RMS of fluid p about its linear fit in height / (rho0 g H)
 - profile_l2         at t_end, RMS of the row-averaged u(y) minus the Morris et al. series / its u_max
