@@ -68,7 +68,8 @@ def _first_impact_figures(page: Page, have: list, ref: dict | None) -> None:
     out = page.figure("impact_s1.png", "First impact at sensor 1, close up",
                       "p/(ρgH) at sensor 1 against t√(g/H) from each record's own first impact (the up-crossing of "
                       f"{metrics.IMPACT_LEVEL} ρgH), so arrival times do not hide the shapes: the weakly compressible "
-                      "SPH spike (~ρ c0 U, it rings) against interFoam's incompressible impact and the experiment"
+                      "SPH spike (the tongue's tip particle compressed against the wall and read by a sensor support the fluid "
+                      "barely fills, case file; it rings) against interFoam's incompressible impact and the experiment"
                       + (f"; the y axis ends at {top:.3g}, twice the largest non-SPH peak, so SPH's spikes run off it "
                          "(their peaks: m_impact_peak_s1)" if top else "") + ".", runs)
     F.series_against_reference([{"label": e[1], "s": e[2], "p": e[3]} for e in sims], ref_close, "s", "p", out,
