@@ -11,7 +11,9 @@ its branch in the pass that uses it (sph/passes/); the code is the value of its 
 """
 from dataclasses import dataclass
 
+from . import moving_obstacles
 from .kernels import KERNEL_SETS
+from .terms.walls import MAX_MOVING, MOVING_SLOT
 
 # The passes of a step, in the order a run evaluates them (sph/passes/, sph.integrate.Simulation.evaluate).
 PASSES = ("density_summation", "equation_of_state", "wall_extrapolation", "colour_pairs", "colour_finish",
@@ -123,6 +125,8 @@ SWITCHES = (
     ("BODY", "physics", "body_force", lambda v: v != "none", ("f",), None),
     ("MOVING_WALLS", "geometry", "wall_velocity", lambda v: any(any(u) for u in v.values()),
      ("domain_lo", "domain_hi", "v_wall"), None),
+    ("MOVING_OBSTACLES", "geometry", "obstacles", lambda v: any(moving_obstacles.is_moving(b) for b in v),
+     ("domain_lo", "domain_hi", "dx", "obstacle_motion"), None),
 )
 KERNEL_KEY = ("numerics", "kernel")
 
@@ -135,7 +139,9 @@ PARAMS = (("H", 1, "I_H"), ("h", 1, "I_h"), ("rho0", 1, "I_RHO0"), ("c0", 1, "I_
           ("visc_eta", 1, "I_VETA"), ("delta_eta", 1, "I_DETA"), ("p_tv", 1, "I_PTV"),
           # moving walls: the domain box and each face's velocity (x-, x+, y-, y+, z-, z+; 3 components each)
           ("domain_lo", 3, "I_DLO"), ("domain_hi", 3, "I_DHI"), ("v_wall", 18, "I_VW"),
-          ("surface_offset", 1, "I_SOFF"))
+          ("surface_offset", 1, "I_SOFF"),
+          # moving obstacles: MAX_MOVING slots of their shape and motion (sph/terms/walls.py, sph.moving_obstacles)
+          ("obstacle_motion", MAX_MOVING * MOVING_SLOT, "I_OM"))
 _SIZE = {name: size for name, size, _ in PARAMS}
 _INDEX = {}
 for _name, _size, _ in PARAMS:
@@ -248,7 +254,7 @@ def params(scene):
     for face, v in g["wall_velocity"].items():
         k = 3 * ("xyz".index(face[0]) * 2 + (face[1] == "+"))
         vw[k:k + scene.dim] = v
-    vals.update(domain_lo=dlo, domain_hi=dhi, v_wall=vw)
+    vals.update(domain_lo=dlo, domain_hi=dhi, v_wall=vw, obstacle_motion=moving_obstacles.parameters(scene))
     prm = np.zeros(N_PARAMS)
     for name, size, _ in PARAMS:
         prm[_INDEX[name]:_INDEX[name] + size] = vals[name]

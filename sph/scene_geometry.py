@@ -6,11 +6,15 @@ import math
 import re
 from pathlib import Path
 
+from . import moving_obstacles
+
 FLUID_KEYS = {"box": {"kind", "min", "max", "velocity", "pressure"},
               "ellipse": {"kind", "center", "semi_axes", "packing", "velocity", "pressure"},
               "polar": {"kind", "center", "radius", "mode", "amplitude", "packing", "velocity", "pressure"},
               "polygon": {"kind", "vertices", "velocity", "pressure"}, "mesh": {"kind", "file", "velocity", "pressure"}}
-OBSTACLE_KEYS = {"box": {"kind", "min", "max"}, "polygon": {"kind", "vertices"}, "mesh": {"kind", "file"}}
+MOTION_KEYS = {"velocity", "angular_velocity", "inside"}  # optional on every obstacle (sph.moving_obstacles)
+OBSTACLE_KEYS = {"box": {"kind", "min", "max"} | MOTION_KEYS, "ellipse": {"kind", "center", "semi_axes"} | MOTION_KEYS,
+                 "polygon": {"kind", "vertices"} | MOTION_KEYS, "mesh": {"kind", "file"} | MOTION_KEYS}
 OPTIONAL_FLUID_KEYS = {"kind", "packing", "velocity", "pressure"}
 SCALAR_FLUID_KEYS = {"radius", "mode", "amplitude", "vertices", "file"}
 PACKINGS = ("lattice", "rings")
@@ -82,6 +86,7 @@ def check_geometry(data, file, err):
                     f"[{bmin[ax]}, {bmax[ax]}] not within [{lo[ax]}, {hi[ax]}]")
     _check_probes(data["output"]["probes"], lo, hi, dim, err)
     _check_obstacles(g["obstacles"], dim, file, err)
+    moving_obstacles.check(data, err)
     _check_wall_velocity(data, err)
 
 
@@ -187,7 +192,8 @@ def _check_shape(b, sec, key, dim, file, err):
 
 
 def _check_obstacles(obstacles, dim, file, err):
-    """[[geometry.obstacles]]: wall blocks (box, polygon, mesh) inside the domain."""
+    """[[geometry.obstacles]]: wall blocks (box, ellipse, polygon, mesh) inside the domain (their motion:
+    sph.moving_obstacles.check)."""
     for i, b in enumerate(obstacles):
         key = f"obstacles[{i}]"
         kind = b.get("kind") if isinstance(b, dict) else None
@@ -195,8 +201,18 @@ def _check_obstacles(obstacles, dim, file, err):
             err("geometry", key + ".kind", f"expected one of {sorted(OBSTACLE_KEYS)}, got {kind!r}")
         for k in sorted(set(b) - OBSTACLE_KEYS[kind]):
             err("geometry", f"{key}.{k}", f"unknown key for kind {kind!r}; expected {sorted(OBSTACLE_KEYS[kind])}")
-        if kind != "box":
+        if kind in ("polygon", "mesh"):
             _check_shape(b, "geometry", key, dim, file, err)
+            continue
+        if kind == "ellipse":
+            for k in ("center", "semi_axes"):
+                v = b.get(k)
+                if not isinstance(v, list) or len(v) != dim or not all(
+                        isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v):
+                    err("geometry", f"{key}.{k}", f"expected {dim} finite numbers, got {v!r}")
+                b[k] = [float(x) for x in v]
+            if not all(s > 0 for s in b["semi_axes"]):
+                err("geometry", f"{key}.semi_axes", "must be > 0")
             continue
         for k in ("min", "max"):
             v = b.get(k)

@@ -225,8 +225,8 @@ def build_particles(scene):
     check_memory(scene, np.floor((hi - lo) / dx + shift_lo + shift_hi + 1e-9))
     pts = lattice(lo - shift_lo * dx, hi + shift_hi * dx, dx)
     inner = np.all((pts >= lo[:, None]) & (pts <= hi[:, None]), axis=0)
-    for b in g["obstacles"]:  # wall blocks inside the domain: their lattice points are wall particles
-        inner &= ~_inside_block(pts, b)
+    for b in g["obstacles"]:  # wall blocks inside the domain: their lattice points (outside the shape when
+        inner &= _inside_block(pts, b) != b.get("inside", True)  # inside = false) are wall particles
     is_fluid = np.zeros(pts.shape[1], dtype=bool)
     depth_top = np.full(pts.shape[1], np.nan)
     gvec = np.array(scene.vector("physics", "gravity"))

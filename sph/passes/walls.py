@@ -25,11 +25,44 @@ def wall_face(pos, w, prm):
     return f
 
 
+@njit(inline="always")
+def moving_obstacle(pos, w, prm):
+    """The slot (0..MAX_MOVING-1, sph/terms/walls.py) of the moving obstacle that wall particle w belongs to,
+    else -1: w inside the domain (its faces included) and in the slot's shape (side +1: a box lo <= x <= hi
+    or a sphere |x - c| <= R, a disc in 2D) or outside it (side -1), the shape grown on the wall's side by
+    1e-6 dx (the lattice's fill, sph.state, tests the same inequalities without it)."""
+    for k in range(DIM):
+        if pos[k, w] < prm[I_DLO + k] or pos[k, w] > prm[I_DHI + k]:
+            return -1
+    tol = 1e-6 * prm[I_DX]
+    for s in range(MAX_MOVING):
+        b = I_OM + MOVING_SLOT * s
+        if prm[b] == 0.0:
+            break
+        side = prm[b + 1]
+        grow = tol * side  # a wall inside the shape: the shape grown; outside it: shrunk
+        inside = True
+        if prm[b] == MOVING_BOX:
+            for k in range(DIM):
+                if pos[k, w] < prm[b + 2 + k] - grow or pos[k, w] > prm[b + 5 + k] + grow:
+                    inside = False
+        else:
+            r2 = 0.0
+            for k in range(DIM):
+                d = pos[k, w] - prm[b + 2 + k]
+                r2 += d * d
+            R = prm[b + 5] + grow
+            inside = r2 <= R * R
+        if inside == (side > 0.0):
+            return s
+    return -1
+
+
 @njit(cache=True, parallel=True)
 def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell, ncell, prm):
     """Adami et al. 2012 wall pressure, density and ghost velocity (sph/terms/walls.py), for wall particles
     (with p / rho^2 and 1 / rho); beyond a moving face (MOVING_WALLS) the no-slip ghost velocity is
-    2 v_w - vtilde with the face's v_w. A wall particle with no fluid particle in its 3^d cells (fstart: fluid prefix count
+    2 v_w - vtilde with the face's v_w, in a moving obstacle (MOVING_OBSTACLES) with its V + Omega x (x_w - c). A wall particle with no fluid particle in its 3^d cells (fstart: fluid prefix count
     per cell) takes the no-neighbour values directly."""
     H = prm[I_H]
     H2 = H * H
@@ -94,6 +127,18 @@ def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell,
                     vel[1, w] = adami_2012_moving(svy / sw, prm[I_VW + 3 * f + 1])
                     if DIM == 3:
                         vel[2, w] = adami_2012_moving(svz / sw, prm[I_VW + 3 * f + 2])
+            if MOVING_OBSTACLES:  # a wall particle of a moving obstacle: v_w = V + Omega x (x_w - c)
+                ob = moving_obstacle(pos, w, prm)
+                if ob >= 0:
+                    b = I_OM + MOVING_SLOT * ob
+                    rz = pos[2, w] - prm[b + 4] if DIM == 3 else 0.0
+                    ux, uy, uz = rigid_surface_velocity(pos[0, w] - prm[b + 2], pos[1, w] - prm[b + 3], rz,
+                                                        prm[b + 8], prm[b + 9], prm[b + 10],
+                                                        prm[b + 11], prm[b + 12], prm[b + 13])
+                    vel[0, w] = adami_2012_moving(svx / sw, ux)
+                    vel[1, w] = adami_2012_moving(svy / sw, uy)
+                    if DIM == 3:
+                        vel[2, w] = adami_2012_moving(svz / sw, uz)
         else:
             pw = prm[I_PB]
             rw = prm[I_RHO0]

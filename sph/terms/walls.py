@@ -4,9 +4,20 @@
     ghost velocity 2 v_w - vtilde_w (no slip) or vtilde_w (free slip), vtilde_w = sum_f v_f W_wf / sum_f W_wf,
 
 over the fluid particles f around the wall particle w. A wall at rest has v_w = 0; a moving face
-(geometry.wall_velocity) has its tangential v_w, its particles staying put (a lid, a Couette plate).
+(geometry.wall_velocity) has its tangential v_w, its particles staying put (a lid, a Couette plate); so has a
+moving obstacle (geometry.obstacles velocity / angular_velocity: a conveyor belt, a rotating cylinder),
+v_w = V + Omega x (x_w - c) at its wall particle x_w.
 """
 from numba import njit
+
+# The moving obstacles in the step's parameter vector (prm[I_OM:], sph.moving_obstacles.parameters): up to
+# MAX_MOVING slots of MOVING_SLOT numbers each: shape (0: empty, MOVING_BOX, MOVING_SPHERE), side (+1: the wall
+# fills the shape, -1: it fills the domain outside it), a[3] (box min; sphere centre), b[3] (box max; sphere
+# radius, 0, 0), V[3], Omega[3] (2D: Omega = (0, 0, omega)).
+MAX_MOVING = 4
+MOVING_SLOT = 14
+MOVING_BOX = 1
+MOVING_SPHERE = 2
 
 
 @njit(inline="always")
@@ -29,3 +40,10 @@ def ghost_velocity_sign(no_slip):
 def adami_2012_moving(vtilde, v_wall):
     """No-slip ghost velocity of a moving wall, one component: 2 v_w - vtilde (Adami, Hu & Adams 2012)."""
     return 2.0 * v_wall - vtilde
+
+
+@njit(inline="always")
+def rigid_surface_velocity(rx, ry, rz, vx, vy, vz, ox, oy, oz):
+    """v_w = V + Omega x r of a moving obstacle's surface at r = x_w - c from its centre (a rigid motion
+    of the surface along itself: the particles stay put, Adami et al. 2012 ghost velocity 2 v_w - vtilde)."""
+    return vx + (oy * rz - oz * ry), vy + (oz * rx - ox * rz), vz + (ox * ry - oy * rx)

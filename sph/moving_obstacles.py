@@ -1,0 +1,117 @@
+"""Moving obstacles: wall blocks whose surface moves along itself, the particles staying put (a conveyor
+belt, the surface of a rotating cylinder; not a moving body).
+
+An obstacle ([[geometry.obstacles]]) may set `velocity` V (m/s) and/or `angular_velocity` Omega (rad/s; a
+number in 2D, about z; [wx, wy, wz] in 3D) about its centre c; its wall particles then take the Adami, Hu &
+Adams (2012) no-slip ghost velocity 2 v_w - vtilde with v_w(x) = V + Omega x (x - c) (sph/terms/walls.py),
+as a moving face does (geometry.wall_velocity). No per-particle array: the wall pass finds a wall particle's
+obstacle by an exact membership test on the obstacle's parameters in prm (`parameters`), so only shapes
+with such a test may move, and only along their own surface where fluid can touch it:
+- a box translates (velocity) along the axes it spans: its faces across the motion lie on the domain's
+  boundary (periodic or walled), so no fluid meets a surface moving along its normal;
+- a circle (2D) or sphere (3D), kind = "ellipse" with equal semi_axes, rotates about its centre
+  (angular_velocity); with inside = false the wall fills the domain outside it (an outer cylinder).
+The rest (a rotating box, a translating disc, a moving polygon or mesh) is refused by the scene check.
+"""
+import math
+
+import numpy as np
+
+from .terms.walls import MAX_MOVING, MOVING_BOX, MOVING_SLOT, MOVING_SPHERE
+
+
+def _angular(b, dim):
+    """Omega of an obstacle as 3 components (2D: (0, 0, omega))."""
+    w = b.get("angular_velocity", 0.0)
+    if dim == 2:
+        return [0.0, 0.0, float(w)]
+    return [float(x) for x in w] if isinstance(w, list) else [0.0, 0.0, 0.0]
+
+
+def is_moving(b):
+    """Whether an obstacle (a checked table) sets a non-zero velocity or angular velocity."""
+    w = b.get("angular_velocity", 0.0)
+    return any(b.get("velocity", ())) or (any(w) if isinstance(w, list) else bool(w))
+
+
+def _numbers(v, n):
+    return (isinstance(v, list) and len(v) == n
+            and all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v))
+
+
+def check(data, err):
+    """Each obstacle's `inside`, `velocity`, `angular_velocity`; a moving one must be a shape that moves
+    along itself where fluid can touch it (the module's docstring). `err(section, key, message)` raises."""
+    g, dim = data["geometry"], data["case"]["dim"]
+    lo, hi = g["domain_min"], g["domain_max"]
+    eps = 1e-9 * max(abs(x) for x in hi + lo + [1.0])
+    moving = []
+    for i, b in enumerate(g["obstacles"]):
+        key = f"obstacles[{i}]"
+        if "inside" in b and not isinstance(b["inside"], bool):
+            err("geometry", f"{key}.inside", f"expected true or false, got {b['inside']!r}")
+        if "velocity" in b:
+            if not _numbers(b["velocity"], dim):
+                err("geometry", f"{key}.velocity", f"expected {dim} finite numbers (m/s), got {b['velocity']!r}")
+            b["velocity"] = [float(x) for x in b["velocity"]]
+        if "angular_velocity" in b:
+            w = b["angular_velocity"]
+            if dim == 2 and not _numbers([w], 1):
+                err("geometry", f"{key}.angular_velocity", f"expected a finite number (rad/s, about z in 2D), got {w!r}")
+            if dim == 3 and not _numbers(w, 3):
+                err("geometry", f"{key}.angular_velocity", f"expected 3 finite numbers [wx, wy, wz] (rad/s), got {w!r}")
+            b["angular_velocity"] = float(w) if dim == 2 else [float(x) for x in w]
+        if not is_moving(b):
+            continue
+        moving.append(i)
+        v, w, kind = b.get("velocity", [0.0] * dim), _angular(b, dim), b["kind"]
+        if kind == "box":
+            if any(w):
+                err("geometry", f"{key}.angular_velocity", "a box cannot rotate along itself (its faces would move "
+                    "along their normals, the particles staying put); a rotating wall is a circle or sphere: "
+                    "kind = \"ellipse\" with equal semi_axes")
+            for ax in range(dim):
+                if v[ax] != 0.0 and (b["min"][ax] > lo[ax] + eps or b["max"][ax] < hi[ax] - eps):
+                    err("geometry", f"{key}.velocity", f"its component {'uvw'[ax]} = {v[ax]!r} is normal to the box's "
+                        f"faces {'xyz'[ax]} = {b['min'][ax]!r}, {b['max'][ax]!r}, which fluid can touch: a box "
+                        f"translates only along an axis it spans (min <= domain_min, max >= domain_max on "
+                        f"{'xyz'[ax]}: those faces on the domain's boundary)")
+        elif kind == "ellipse":
+            if any(v):
+                err("geometry", f"{key}.velocity", "a circle or sphere cannot translate along itself (its outline "
+                    "would move along its normal, the particles staying put); it may rotate about its centre "
+                    "(angular_velocity)")
+            if len(set(b["semi_axes"])) > 1:
+                err("geometry", f"{key}.angular_velocity", f"only a circle or sphere (equal semi_axes) rotates "
+                    f"along itself; got semi_axes {b['semi_axes']!r}")
+        else:
+            err("geometry", f"{key}.velocity" if any(v) else f"{key}.angular_velocity",
+                f"a {kind!r} obstacle cannot move: only a box (velocity, along the axes it spans) or a circle or "
+                "sphere (kind = \"ellipse\", equal semi_axes, angular_velocity) has the exact membership test "
+                "the wall pass needs")
+    if len(moving) > MAX_MOVING:
+        err("geometry", f"obstacles[{moving[MAX_MOVING]}]", f"at most {MAX_MOVING} obstacles may move "
+            f"(sph/terms/walls.py MAX_MOVING), got {len(moving)}")
+    if moving and data["physics"]["wall_slip"] != "no_slip":
+        err("geometry", f"obstacles[{moving[0]}]", "a moving wall needs physics.wall_slip = \"no_slip\" (the "
+            "free-slip ghost velocity does not feel the wall's)")
+
+
+def parameters(scene):
+    """The moving obstacles' slots of the step's parameter vector (prm[I_OM:], the layout in
+    sph/terms/walls.py): shape, side, a, b, V, Omega of each, in the scene's order; zeros after."""
+    out = np.zeros((MAX_MOVING, MOVING_SLOT))
+    dim = scene.dim
+    moving = [b for b in scene["geometry"]["obstacles"] if is_moving(b)]
+    for s, b in enumerate(moving):
+        row = out[s]
+        row[1] = 1.0 if b.get("inside", True) else -1.0
+        if b["kind"] == "box":
+            row[0] = MOVING_BOX
+            row[2:2 + dim], row[5:5 + dim] = b["min"], b["max"]
+        else:
+            row[0] = MOVING_SPHERE
+            row[2:2 + dim], row[5] = b["center"], b["semi_axes"][0]
+        row[8:8 + dim] = b.get("velocity", [0.0] * dim)
+        row[11:14] = _angular(b, dim)
+    return out.ravel()
