@@ -130,9 +130,10 @@ def droplet_axes(runs: Sequence[dict], path: Path) -> Path:
     return _save(fig, path)
 
 
-def poiseuille_profiles(profiles, title: str, path: Path) -> Path:
-    """u(y) at the probe times: SPH points against u_ref lines. profiles: DataFrame t, y, u, u_ref."""
-    fig, ax = _new(title, "u [m/s]", "y [m]")
+def poiseuille_profiles(profiles, title: str, path: Path, xlabel: str = "u [m/s]", ylabel: str = "y [m]") -> Path:
+    """u(y) at the probe times: SPH points against u_ref lines. profiles: DataFrame t, y, u, u_ref (the
+    labels name what u and y are: the Taylor-Couette page plots u_theta(r))."""
+    fig, ax = _new(title, xlabel, ylabel)
     cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, (t, g) in enumerate(profiles.groupby("t", sort=True)):
         g = g.sort_values("y")

@@ -3,8 +3,11 @@ belt, the surface of a rotating cylinder; not a moving body).
 
 An obstacle ([[geometry.obstacles]]) may set `velocity` V (m/s) and/or `angular_velocity` Omega (rad/s; a
 number in 2D, about z; [wx, wy, wz] in 3D) about its centre c; its wall particles then take the Adami, Hu &
-Adams (2012) no-slip ghost velocity 2 v_w - vtilde with v_w(x) = V + Omega x (x - c) (sph/terms/walls.py),
-as a moving face does (geometry.wall_velocity). No per-particle array: the wall pass finds a wall particle's
+Adams (2012) no-slip ghost velocity 2 v_w - vtilde with v_w = V + Omega x (x_s - c) (sph/terms/walls.py), x_s
+the surface point nearest the wall particle x (for a sphere c + R (x - c)/|x - c|: the ghost mirrors the fluid
+about the surface, and Omega x (x - c) would lag by 2 Omega times the particle's depth, measured: the
+Taylor-Couette case's steady u_theta 3.5 % low instead of 2.6 % at 20 across), as a moving face does
+(geometry.wall_velocity). No per-particle array: the wall pass finds a wall particle's
 obstacle by an exact membership test on the obstacle's parameters in prm (`parameters`), so only shapes
 with such a test may move, and only along their own surface where fluid can touch it:
 - a box translates (velocity) along the axes it spans: its faces across the motion lie on the domain's

@@ -27,7 +27,7 @@ CHOICES = {
     ("numerics", "device"): ("cpu", "cuda"),
     ("initial", "field"): ("hydrostatic", "uniform", "taylor_green"),
     ("validation", "analysis"): ("none", "dam_break", "droplet", "droplet_rest", "poiseuille", "impact",
-                                 "taylor_green", "couette", "cavity"),
+                                 "taylor_green", "couette", "cavity", "taylor_couette"),
 }
 POSITIVE = {
     ("case", "length_scale"), ("fluid", "rho0"), ("physics", "c0"), ("physics", "gamma"),

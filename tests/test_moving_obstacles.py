@@ -77,8 +77,9 @@ def _disc(inside=True, omega=2.0, **extra):
 
 @pytest.mark.parametrize("inside", [True, False], ids=["disc", "outer_circle"])
 def test_rotating_circle_ghost_velocity(inside):
-    """Fluid at rest: the circle's wall particles within reach of fluid take 2 Omega x r (r from the
-    centre), tangential to the circle; the face walls, and the fluid, stay at rest."""
+    """Fluid at rest: the circle's wall particles within reach of fluid take 2 Omega x r_s (r_s = R r/|r|:
+    the surface point nearest the particle), tangential to the circle; the face walls, and the fluid, stay
+    at rest."""
     omega = 2.0
     sim = Simulation(_disc(inside, omega))
     sim.initialise()
@@ -92,7 +93,7 @@ def test_rotating_circle_ghost_velocity(inside):
     assert ((P.tag == FLUID) == (in_domain & ((rr > R) if inside else (rr <= R)))).all()
     near = circle & (np.abs(rr - R) < s.H - 0.5 * s.dx)
     assert near.sum() > 20
-    ghost = 2 * omega * np.stack([-r[1], r[0]])
+    ghost = 2 * omega * R / rr * np.stack([-r[1], r[0]])
     assert np.allclose(P.vel[:, near], ghost[:, near], rtol=0, atol=1e-12)
     assert np.all(P.vel[:, wall & ~in_domain] == 0.0) and np.all(P.vel[:, P.tag == FLUID] == 0.0)
 
@@ -168,3 +169,29 @@ def test_bad_moving_obstacles(name, dim, blocks, words, tmp_path, rejected):
     (tmp_path / "scene.toml").write_text(text)
     out = tmp_path / "out"
     rejected(["run", str(tmp_path / "scene.toml"), "--out", str(out), "--quiet"], out, words)
+
+
+def test_rotating_sphere_ghost_velocity_3d():
+    """3D: a sphere rotating about a tilted axis in a closed box; fluid at rest, its wall particles within
+    reach of fluid take 2 Omega x r_s (r_s = R r/|r|), the faces' walls 0."""
+    omega = np.array([1.0, -2.0, 0.5])
+    s = scene_from_dict({
+        "case": {"name": "sphere", "dim": 3, "length_scale": 1.0},
+        "geometry": {"domain_min": [0.0] * 3, "domain_max": [1.0] * 3, "walls": ["x-", "x+", "y-", "y+", "z-", "z+"],
+                     "fluid": [{"kind": "box", "min": [0.0] * 3, "max": [1.0] * 3}],
+                     "obstacles": [{"kind": "ellipse", "center": [0.5] * 3, "semi_axes": [0.3] * 3,
+                                    "angular_velocity": list(omega)}]},
+        "fluid": {"nu": 0.01},
+        "physics": {"viscosity": "morris_1997", "density": "summation", "eos": "ideal_gas"},
+        "numerics": {"resolution": 10.0, "t_end": 0.01, "integrator": "kdk"}})
+    sim = Simulation(s)
+    sim.initialise()
+    P = sim.P
+    r = P.pos - 0.5
+    rr = np.sqrt((r**2).sum(axis=0))
+    sphere = (P.tag != FLUID) & np.all((P.pos >= 0.0) & (P.pos <= 1.0), axis=0)
+    near = sphere & (rr > 0.3 - s.H + 0.5 * s.dx)
+    assert near.sum() > 50 and np.all(rr[sphere] <= 0.3)
+    assert np.all(P.vel[:, (P.tag != FLUID) & ~sphere] == 0.0)  # the faces' walls at rest
+    ghost = 2 * np.cross(omega, (0.3 * r / rr).T).T
+    assert np.allclose(P.vel[:, near], ghost[:, near], rtol=0, atol=1e-12)

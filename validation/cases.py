@@ -19,6 +19,8 @@ A scene names its analysis (`[validation] analysis`); `analysis_for(scene)` retu
 - couette: the same rows against the Couette start-up series (the face y+ moving at u0).
 - cavity (validation/cavity.py): centre-line profiles u(y) at x = L/2 and v(x) at y = L/2 against Ghia,
   Ghia & Shin (1982).
+- taylor_couette (validation/taylor_couette.py): u_theta(r) over rings of width dx between the rotating
+  inner cylinder and the outer one at rest, against the start-up series and its steady A r + B/r.
 - taylor_green: at every output time the vortex's amplitude (the mass-weighted projection of the velocity
   on the mode sin kx cos ky, -cos kx sin ky at the particles' positions: U e^(-2 nu k^2 t) exactly), the
   maximum speed and the kinetic energy sum m |v|^2/2; their decay rates (log-linear fits) against 2 nu k^2,
@@ -37,6 +39,7 @@ from sph.probes import Probes
 
 from . import analytic, metrics
 from .cavity import Cavity
+from .taylor_couette import TaylorCouette
 
 
 class DamBreak:
@@ -254,7 +257,8 @@ class TaylorGreen:
 
 
 ANALYSES = {"dam_break": DamBreak, "droplet": Droplet, "droplet_rest": DropletRest, "poiseuille": Poiseuille,
-            "impact": Impact, "taylor_green": TaylorGreen, "couette": Couette, "cavity": Cavity}
+            "impact": Impact, "taylor_green": TaylorGreen, "couette": Couette, "cavity": Cavity,
+            "taylor_couette": TaylorCouette}
 
 
 def analysis_for(scene):

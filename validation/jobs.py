@@ -53,7 +53,7 @@ def _estimate(case, solver, res):
             "droplet_rest_2d": (15, 4), "droplet_square_2d": (15, 12),
             "dam_break_impact_2d": (20, 25), "taylor_green_2d": (50, 40), "droplet_3d": (10, 120),
             "poiseuille_2d": (20, 3), "dam_break_3d": (12, 120), "couette_2d": (20, 12),
-            "cavity_2d": (25, 30), "cavity_re1000_2d": (50, 600),
+            "cavity_2d": (25, 30), "cavity_re1000_2d": (50, 600), "taylor_couette_2d": (20, 8),
             "dam_break_2d_long": (160, 3600)}  # T = 8: ~76k steps of 65,618 particles (51,200 fluid), 0.044 s/step
     # on one thread of this machine when quiet (0.095 s/step at load 12): 55 min, up to 2 h on a busy machine
     if solver == "interfoam":
@@ -73,7 +73,8 @@ QUICK = Plan(
     sph_res={"poiseuille_2d": [10.0, 20.0], "dam_break_2d": [20.0, 40.0], "droplet_2d": [15.0, 20.0],
              "droplet_mode3_2d": [15.0], "dam_break_impact_2d": [20.0], "taylor_green_2d": [25.0, 50.0],
              "droplet_rest_2d": [15.0], "droplet_square_2d": [15.0], "droplet_3d": [8.0, 10.0],
-             "dam_break_3d": [8.0, 12.0], "couette_2d": [10.0, 20.0], "cavity_2d": [25.0]},
+             "dam_break_3d": [8.0, 12.0], "couette_2d": [10.0, 20.0], "cavity_2d": [25.0],
+             "taylor_couette_2d": [10.0, 20.0]},
     foam_res={"poiseuille_2d": [10.0, 20.0], "dam_break_2d": [10.0, 20.0], "droplet_2d": [10.0],
               "couette_2d": [20.0], "cavity_2d": [50.0], "taylor_green_2d": [25.0]},
     settings={"dam_break_2d": [{"physics.density_diffusion": "none"}, {"numerics.kernel": "cubic_spline"}]},
@@ -85,7 +86,7 @@ FULL = Plan(
              "droplet_rest_2d": [15.0, 30.0], "droplet_square_2d": [15.0, 30.0],
              "dam_break_impact_2d": [20.0, 40.0, 80.0], "taylor_green_2d": [25.0, 50.0, 100.0], "droplet_3d": [10.0, 15.0, 20.0],
              "dam_break_3d": [12.0, 16.0], "couette_2d": [10.0, 20.0, 40.0], "cavity_2d": [25.0, 50.0],
-             "cavity_re1000_2d": [50.0], "dam_break_2d_long": [160.0]},
+             "cavity_re1000_2d": [50.0], "dam_break_2d_long": [160.0], "taylor_couette_2d": [10.0, 20.0, 40.0]},
     foam_res={"poiseuille_2d": [10.0, 20.0, 40.0], "dam_break_2d": [10.0, 20.0, 40.0],
               "droplet_2d": [10.0, 20.0], "droplet_3d": [10.0], "couette_2d": [20.0, 40.0],
               "cavity_2d": [50.0, 100.0], "cavity_re1000_2d": [50.0, 100.0], "taylor_green_2d": [50.0, 100.0],

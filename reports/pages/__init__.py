@@ -8,6 +8,7 @@
     taylor_green  decay of the vortex's amplitude, maximum speed and energy against the exact rate (SPH and icoFoam)
     couette     velocity profiles u(y) against the start-up series (SPH and icoFoam)
     cavity      centre-line profiles of the lid-driven cavity against Ghia et al. (1982) (SPH and icoFoam)
+    taylor_couette  u_theta(r) between a rotating inner cylinder and an outer one at rest against the start-up series
 
 Each module has ANALYSIS (its key in validation.cases.ANALYSES), MAIN_METRICS (the case's main error
 metric is the first of these a run has) and series_figures(page) -> bool (False: nothing to plot). Every
@@ -20,11 +21,12 @@ from pathlib import Path
 
 from ..scene import CaseScene
 from ..table import Run
-from . import cavity, couette, dam_break, droplet, droplet_rest, impact, poiseuille, taylor_green
+from . import cavity, couette, dam_break, droplet, droplet_rest, impact, poiseuille, taylor_couette, taylor_green
 from .common import Page, convergence_figures, cost_figure, main_metric, metric_order
 from .surface import surface_frames
 
-PAGES = {m.ANALYSIS: m for m in (dam_break, droplet, droplet_rest, impact, poiseuille, taylor_green, couette, cavity)}
+PAGES = {m.ANALYSIS: m for m in (dam_break, droplet, droplet_rest, impact, poiseuille, taylor_green, couette, cavity,
+                                  taylor_couette)}
 ALL_MAIN_METRICS = tuple(m for p in PAGES.values() for m in p.MAIN_METRICS)
 
 

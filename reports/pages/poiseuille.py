@@ -11,7 +11,8 @@ ANALYSIS = "poiseuille"
 MAIN_METRICS = ("l2_steady", "linf_steady")
 
 
-def series_figures(page: Page) -> bool:
+def series_figures(page: Page, quantity: str = "u(y)", axes: tuple = ("u [m/s]", "y [m]")) -> bool:
+    """One profile figure per solver (its finest run); `quantity`, `axes`: what u and y are."""
     prof_runs = []
     for r in series_runs(page):
         p = read_run_csv(r.run_dir / "profiles.csv")
@@ -21,8 +22,8 @@ def series_figures(page: Page) -> bool:
     for solver in sorted({r.solver for r, _ in prof_runs}):
         r, p = max(((r, p) for r, p in prof_runs if r.solver == solver),
                    key=lambda rp: (rp[0].resolution if finite(rp[0].resolution) else 0, rp[0].idx))
-        out = page.figure(f"profiles_{safe_name(solver)}.png", f"Velocity profiles u(y), {r.label}",
-                          f"u(y) of run {r.short_key} ({r.label}) at the probe times (points) against u_ref "
+        out = page.figure(f"profiles_{safe_name(solver)}.png", f"Velocity profiles {quantity}, {r.label}",
+                          f"{quantity} of run {r.short_key} ({r.label}) at the probe times (points) against u_ref "
                           "from profiles.csv (lines).", [r])
-        F.poiseuille_profiles(p, f"u(y): {r.label}", out)
+        F.poiseuille_profiles(p, f"{quantity}: {r.label}", out, *axes)
     return bool(prof_runs)

@@ -9,7 +9,7 @@ SCENES: a 2D and a 3D block of fluid in the corner of walls x-, y- (z-) with ope
 fourtakas_2019 density diffusion and csf_lsq surface tension (the drops' model), a free surface above;
 and variants for the other models (summation + kdk, antuono_2010 + the second-moment correction +
 shifting + symplectic, Mueller / Espanol-Revenga viscosity, artificial viscosity, CSF, colour field,
-free slip, ideal gas; the Mueller and quintic kernels; a moving floor; csf_lsq_balanced) and a channel periodic in x with a body force and
+free slip, ideal gas; the Mueller and quintic kernels; a moving floor; a rotating disc; csf_lsq_balanced) and a channel periodic in x with a body force and
 the cubic spline.
 """
 import argparse
@@ -41,6 +41,8 @@ VARIANTS = {
                              _initial={"field": "taylor_green", "U": 0.1}),  # drho of a uniform channel: 0 +- round-off
     # the floor moving along x (a moving wall: the Adami ghost velocity 2 v_w - vtilde)
     "moving_wall": dict(surface_tension="none", _wall_velocity={"y-": [0.2, 0.0]}),
+    # a disc in the fluid rotating about its centre (a moving obstacle: ghost velocity 2 Omega x r - vtilde)
+    "moving_obstacle": dict(surface_tension="none", _rotating_disc=5.0),
     # the 2D drops' surface tension (a gather pass: its device form is generated from its pieces)
     "balanced": dict(surface_tension="csf_lsq_balanced", surface_offset=0.5, _integrator="symplectic"),
 }
@@ -78,6 +80,9 @@ def tank(dim, n_side=6, variant="base", device="cpu"):
     }
     if "_initial" in v:
         d["initial"] = v["_initial"]
+    if "_rotating_disc" in v:  # radius fx/4 about the fluid block's centre
+        d["geometry"]["obstacles"] = [{"kind": "ellipse", "center": [0.5 * fx] * dim, "semi_axes": [0.25 * fx] * dim,
+                                       "angular_velocity": v["_rotating_disc"] if dim == 2 else [0.0, 0.0, v["_rotating_disc"]]}]
     if "_wall_velocity" in v:
         d["geometry"]["wall_velocity"] = {f: u + [0.0] * (dim - len(u)) for f, u in v["_wall_velocity"].items()}
     return scene_from_dict(d, name="selfcheck")

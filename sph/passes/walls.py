@@ -62,7 +62,9 @@ def moving_obstacle(pos, w, prm):
 def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell, ncell, prm):
     """Adami et al. 2012 wall pressure, density and ghost velocity (sph/terms/walls.py), for wall particles
     (with p / rho^2 and 1 / rho); beyond a moving face (MOVING_WALLS) the no-slip ghost velocity is
-    2 v_w - vtilde with the face's v_w, in a moving obstacle (MOVING_OBSTACLES) with its V + Omega x (x_w - c). A wall particle with no fluid particle in its 3^d cells (fstart: fluid prefix count
+    2 v_w - vtilde with the face's v_w, in a moving obstacle (MOVING_OBSTACLES) with its V + Omega x (x_s - c),
+    x_s the point of its surface nearest x_w (a sphere: c + R (x_w - c)/|x_w - c|; a box moves uniformly), the
+    point about which the ghost mirrors the fluid (Omega x (x_w - c) would lag the wall by 2 Omega depth). A wall particle with no fluid particle in its 3^d cells (fstart: fluid prefix count
     per cell) takes the no-neighbour values directly."""
     H = prm[I_H]
     H2 = H * H
@@ -131,9 +133,13 @@ def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell,
                 ob = moving_obstacle(pos, w, prm)
                 if ob >= 0:
                     b = I_OM + MOVING_SLOT * ob
+                    rx, ry = pos[0, w] - prm[b + 2], pos[1, w] - prm[b + 3]
                     rz = pos[2, w] - prm[b + 4] if DIM == 3 else 0.0
-                    ux, uy, uz = rigid_surface_velocity(pos[0, w] - prm[b + 2], pos[1, w] - prm[b + 3], rz,
-                                                        prm[b + 8], prm[b + 9], prm[b + 10],
+                    if prm[b] == MOVING_SPHERE:  # v_w at the surface point c + R r/|r| the ghost mirrors about
+                        r2 = rx * rx + ry * ry + rz * rz
+                        q = prm[b + 5] / math.sqrt(r2) if r2 > 0.0 else 0.0
+                        rx, ry, rz = q * rx, q * ry, q * rz
+                    ux, uy, uz = rigid_surface_velocity(rx, ry, rz, prm[b + 8], prm[b + 9], prm[b + 10],
                                                         prm[b + 11], prm[b + 12], prm[b + 13])
                     vel[0, w] = adami_2012_moving(svx / sw, ux)
                     vel[1, w] = adami_2012_moving(svy / sw, uy)

@@ -6,7 +6,7 @@
 over the fluid particles f around the wall particle w. A wall at rest has v_w = 0; a moving face
 (geometry.wall_velocity) has its tangential v_w, its particles staying put (a lid, a Couette plate); so has a
 moving obstacle (geometry.obstacles velocity / angular_velocity: a conveyor belt, a rotating cylinder),
-v_w = V + Omega x (x_w - c) at its wall particle x_w.
+v_w = V + Omega x (x_s - c) at the surface point x_s nearest its wall particle x_w (the mirror's).
 """
 from numba import njit
 
@@ -44,6 +44,6 @@ def adami_2012_moving(vtilde, v_wall):
 
 @njit(inline="always")
 def rigid_surface_velocity(rx, ry, rz, vx, vy, vz, ox, oy, oz):
-    """v_w = V + Omega x r of a moving obstacle's surface at r = x_w - c from its centre (a rigid motion
+    """v_w = V + Omega x r of a moving obstacle's surface at r = x_s - c from its centre (a rigid motion
     of the surface along itself: the particles stay put, Adami et al. 2012 ghost velocity 2 v_w - vtilde)."""
     return vx + (oy * rz - oz * ry), vy + (oz * rx - ox * rz), vz + (ox * ry - oy * rx)
