@@ -141,8 +141,9 @@ def _have_toolkit():
 
 @pytest.mark.skipif(not _have_toolkit(), reason="needs NVVM and NVRTC (pip install '.[cuda]'): the kernels are "
                     "NOT compiled for a real GPU here")
-@pytest.mark.parametrize("args", [["--dim", "3"], ["--variant", "antuono_shift"], ["--variant", "periodic_channel"]],
-                         ids=["3d", "antuono_shift", "periodic_channel"])
+@pytest.mark.parametrize("args", [["--dim", "3"], ["--variant", "antuono_shift"], ["--variant", "periodic_channel"],
+                                  ["--variant", "moving_obstacle"]],
+                         ids=["3d", "antuono_shift", "periodic_channel", "moving_obstacle"])
 def test_kernels_compile_to_ptx(args):
     """Every kernel of the scene's device step, typed and lowered for the CUDA target (the @njit model
     functions called from kernels included) and compiled by NVVM to PTX for sm_90, without a GPU."""
