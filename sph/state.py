@@ -45,25 +45,10 @@ class Particles:
         return Particles(**{k: v.copy() for k, v in self.arrays().items()})
 
 
-def lattice_axes(lo, hi, elo, ehi, dx):
-    """Per axis, the coordinates of the particle lattice and which of them lie inside the domain: inside,
-    the cell centres lo + (i + 1/2) dx, i < floor((hi - lo)/dx); in the wall layers beyond a face, that
-    face -/+ (j + 1/2) dx, j < its layers (elo, ehi: the extended box). Each wall's first layer is half a
-    spacing behind its own face, also where the domain is not a whole number of dx long (a lattice
-    from lo alone would put the wall at hi the fraction's part of dx off: 0.17 dx for the Lobovsky tank,
-    1.61 m at dx = 15 mm)."""
-    axes, inside = [], []
-    for k in range(len(lo)):
-        n = int(np.floor((hi[k] - lo[k]) / dx + 1e-9))
-        n_lo, n_hi = int(round((lo[k] - elo[k]) / dx)), int(round((ehi[k] - hi[k]) / dx))
-        axes.append(np.concatenate([lo[k] - (np.arange(n_lo)[::-1] + 0.5) * dx, lo[k] + (np.arange(n) + 0.5) * dx,
-                                    hi[k] + (np.arange(n_hi) + 0.5) * dx]))
-        inside.append(np.concatenate([np.zeros(n_lo, bool), np.ones(n, bool), np.zeros(n_hi, bool)]))
-    return axes, inside
-
-
-def _grid(axes):
-    """The tensor product of per-axis coordinates, as a (dim, n) array."""
+def lattice(lo, hi, dx):
+    """Cell-centred lattice points lo + (i + 1/2) dx inside the box [lo, hi], as a (dim, n) array."""
+    axes = [lo[k] + (np.arange(int(np.floor((hi[k] - lo[k]) / dx + 1e-9))) + 0.5) * dx
+            for k in range(len(lo))]
     mesh = np.meshgrid(*axes, indexing="ij")
     return np.stack([m.ravel() for m in mesh])
 
@@ -234,11 +219,12 @@ def build_particles(scene):
     g = scene["geometry"]
     lo, hi = np.array(g["domain_min"]), np.array(g["domain_max"])
     elo, ehi = extended_box(scene)
-    # the lattice of the domain and the wall layers of the extended box (lattice_axes)
-    check_memory(scene, np.floor((hi - lo) / dx + np.round((lo - elo) / dx) + np.round((ehi - hi) / dx) + 1e-9))
-    axes, inside = lattice_axes(lo, hi, elo, ehi, dx)
-    pts = _grid(axes)
-    inner = np.all(_grid(inside).astype(bool), axis=0)
+    # the lattice of the extended box, aligned with the domain's lattice
+    shift_lo = np.round((lo - elo) / dx)
+    shift_hi = np.round((ehi - hi) / dx)
+    check_memory(scene, np.floor((hi - lo) / dx + shift_lo + shift_hi + 1e-9))
+    pts = lattice(lo - shift_lo * dx, hi + shift_hi * dx, dx)
+    inner = np.all((pts >= lo[:, None]) & (pts <= hi[:, None]), axis=0)
     for b in g["obstacles"]:  # wall blocks inside the domain: their lattice points (outside the shape when
         inner &= _inside_block(pts, b) != b.get("inside", True)  # inside = false) are wall particles
     is_fluid = np.zeros(pts.shape[1], dtype=bool)
