@@ -20,6 +20,7 @@ import pandas as pd
 
 from . import checkpoint, io
 from .probes import Probes
+from .state import wall_offsets
 from .device import new_simulation
 from .integrate import Unstable, run
 from .threads import threads_for
@@ -62,6 +63,9 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     `on_step(sim)`: called after every step (before the checkpoint hook). `resume`: the (outputs,
     last_good) of `sph.checkpoint.load`, with `sim` the loaded Simulation: continue that run."""
     sim = sim or new_simulation(scene)  # numerics.device; raises before anything is written if particles are outside
+    for face, off in wall_offsets(scene):  # a domain that is not a whole number of dx long (sph.state.wall_offsets)
+        print(f"{scene.name}: note: the wall {face}'s first particle layer sits {off:.2f} dx behind its face, not "
+              f"0.5 (the domain is not a whole number of dx = {scene.dx:.4g} m long on that axis)", file=sys.stderr)
     threads_before = numba.get_num_threads()  # the caller's (a sweep's share of the cores); restored at the end
     threads = scene["numerics"]["threads"]
     run_threads = (min(threads, numba.config.NUMBA_NUM_THREADS) if threads > 0

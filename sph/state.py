@@ -207,6 +207,29 @@ def mass_factor(scene):
     return lattice_sum(scene["numerics"]["kernel"], scene.dim, scene["numerics"]["h_over_dx"])
 
 
+def wall_offsets(scene):
+    """[(face, offset)]: the wall faces "x+", "y+", "z+" whose first wall layer is not half a spacing behind the
+    face, and its distance from the face in dx. The lattice runs from domain_min, so on an axis whose length is
+    not a whole number of dx the + face's wall sits (1/2 - frac) dx (or (3/2 - frac) dx) out: 0.17 dx for the
+    Lobovsky tank at H/dx 20. Laying the layers from each face instead was tried and measured to make
+    dam_break_impact_2d at H/dx 40 stop at t = 0.57 s (a particle squeezed into the far wall's corner passes
+    the floor's first layer), so the offset is said (sph run prints it), not moved, until the wall holds that."""
+    g = scene["geometry"]
+    out = []
+    for face in g["walls"]:
+        k = "xyz".index(face[0])
+        if face[1] != "+":
+            continue
+        lo, hi, dx = g["domain_min"][k], g["domain_max"][k], scene.dx
+        n = np.floor((hi - lo) / dx + 1e-9)
+        first = lo + (n + 0.5) * dx
+        first = first if first > hi + 1e-12 else first + dx
+        off = (first - hi) / dx
+        if abs(off - 0.5) > 1e-6:
+            out.append((face, float(off)))
+    return out
+
+
 def build_particles(scene):
     """Fluid and wall particles of a scene on one lattice of spacing dx, walls outside the domain.
 
