@@ -64,8 +64,9 @@ def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell,
     (with p / rho^2 and 1 / rho); beyond a moving face (MOVING_WALLS) the no-slip ghost velocity is
     2 v_w - vtilde with the face's v_w, in a moving obstacle (MOVING_OBSTACLES) with its V + Omega x (x_s - c),
     x_s the point of its surface nearest x_w (a sphere: c + R (x_w - c)/|x_w - c|; a box moves uniformly), the
-    point about which the ghost mirrors the fluid (Omega x (x_w - c) would lag the wall by 2 Omega depth). A wall particle with no fluid particle in its 3^d cells (fstart: fluid prefix count
-    per cell) takes the no-neighbour values directly."""
+    point about which the ghost mirrors the fluid (Omega x (x_w - c) would lag the wall by 2 Omega depth). A
+    wall particle with no fluid particle in its 3^d cells (fstart: fluid prefix count per cell) takes the
+    no-neighbour values directly."""
     H = prm[I_H]
     H2 = H * H
     L = prm[I_L:I_L + 3]
