@@ -25,6 +25,7 @@ from .bench_scenes import SETS, tank_scene, tank_scene_3d
 from .guards import Unstable
 from .integrate import Simulation, run
 from .scene import load_scene
+from .threads import threads_for
 
 DAM = Path(__file__).resolve().parents[1] / "cases" / "dam_break_2d.toml"
 N_2D = (1_000, 10_000, 100_000, 1_000_000)
@@ -101,8 +102,6 @@ def flow(resolution=160.0, windows=WINDOWS, threads=2, log=print):
     """The dam break through the impact: fluid particle-steps per second in each window of simulated
     time and over the whole run, steps and sorts per window; `threads` available, of which the run uses
     as many as `sph run` would (sph.threads.threads_for: one below 20k particles)."""
-    from .threads import threads_for
-
     scene = load_scene(DAM, {"numerics.resolution": resolution, "numerics.t_end": windows[-1],
                              "physics.delta_eta": 0.1})  # as dam_break_2d_long (module docstring)
     sim = Simulation(scene)

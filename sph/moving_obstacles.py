@@ -16,8 +16,6 @@ with such a test may move, and only along their own surface where fluid can touc
   (angular_velocity); with inside = false the wall fills the domain outside it (an outer cylinder).
 The rest (a rotating box, a translating disc, a moving polygon or mesh) is refused by the scene check.
 """
-import math
-
 import numpy as np
 
 from .terms.walls import MAX_MOVING, MOVING_BOX, MOVING_SLOT, MOVING_SPHERE
@@ -37,33 +35,15 @@ def is_moving(b):
     return any(b.get("velocity", ())) or (any(w) if isinstance(w, list) else bool(w))
 
 
-def _numbers(v, n):
-    return (isinstance(v, list) and len(v) == n
-            and all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v))
-
-
 def check(data, err):
-    """Each obstacle's `inside`, `velocity`, `angular_velocity`; a moving one must be a shape that moves
-    along itself where fluid can touch it (the module's docstring). `err(section, key, message)` raises."""
+    """A moving obstacle must be a shape that moves along itself where fluid can touch it (the module's
+    docstring); the keys' types are checked before (sph.scene_geometry). `err(section, key, message)` raises."""
     g, dim = data["geometry"], data["case"]["dim"]
     lo, hi = g["domain_min"], g["domain_max"]
     eps = 1e-9 * max(abs(x) for x in hi + lo + [1.0])
     moving = []
     for i, b in enumerate(g["obstacles"]):
         key = f"obstacles[{i}]"
-        if "inside" in b and not isinstance(b["inside"], bool):
-            err("geometry", f"{key}.inside", f"expected true or false, got {b['inside']!r}")
-        if "velocity" in b:
-            if not _numbers(b["velocity"], dim):
-                err("geometry", f"{key}.velocity", f"expected {dim} finite numbers (m/s), got {b['velocity']!r}")
-            b["velocity"] = [float(x) for x in b["velocity"]]
-        if "angular_velocity" in b:
-            w = b["angular_velocity"]
-            if dim == 2 and not _numbers([w], 1):
-                err("geometry", f"{key}.angular_velocity", f"expected a finite number (rad/s, about z in 2D), got {w!r}")
-            if dim == 3 and not _numbers(w, 3):
-                err("geometry", f"{key}.angular_velocity", f"expected 3 finite numbers [wx, wy, wz] (rad/s), got {w!r}")
-            b["angular_velocity"] = float(w) if dim == 2 else [float(x) for x in w]
         if not is_moving(b):
             continue
         moving.append(i)

@@ -22,6 +22,12 @@ PROBE_KINDS = ("pressure", "height")
 PROBE_KEYS = {"name", "kind", "point"}
 
 
+def finite_numbers(v, n):
+    """Whether v is a list of n finite numbers (int or float, not bool)."""
+    return (isinstance(v, list) and len(v) == n
+            and all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v))
+
+
 def check_geometry(data, file, err):
     """[[geometry.fluid]] blocks (or initial.file), [[geometry.obstacles]], [[output.probes]]."""
     c, g = data["case"], data["geometry"]
@@ -59,8 +65,7 @@ def check_geometry(data, file, err):
             v = b.get(k)
             if v is None:
                 err("geometry", f"{key}.{k}", "missing")
-            if (not isinstance(v, list) or len(v) != dim
-                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
+            if not finite_numbers(v, dim):
                 err("geometry", f"{key}.{k}", f"expected {dim} finite numbers, got {v!r}")
             b[k] = [float(x) for x in v]
         if kind == "box":
@@ -109,8 +114,7 @@ def _check_probes(probes, lo, hi, dim, err):
         names.add(name)
         if pr["kind"] not in PROBE_KINDS:
             err("output", f"{key}.kind", f"expected one of {list(PROBE_KINDS)}, got {pr['kind']!r}")
-        if (not isinstance(v, list) or len(v) != dim
-                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
+        if not finite_numbers(v, dim):
             err("output", f"{key}.point", f"expected {dim} finite numbers, got {v!r}")
         pr["point"] = [float(x) for x in v]
         eps = 1e-9 * max(abs(x) for x in hi + lo + [1.0])
@@ -170,8 +174,7 @@ def _check_shape(b, sec, key, dim, file, err):
         v = b.get("vertices")
         if v is None:
             err(sec, f"{key}.vertices", "missing")
-        if not isinstance(v, list) or not all(isinstance(p, list) and len(p) == 2 and all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in p) for p in v):
+        if not isinstance(v, list) or not all(finite_numbers(p, 2) for p in v):
             err(sec, f"{key}.vertices", f"expected [[x, y], ...] of finite numbers, got {v!r}")
         problem = polygon_problem(v)
         if problem:
@@ -201,27 +204,38 @@ def _check_obstacles(obstacles, dim, file, err):
             err("geometry", key + ".kind", f"expected one of {sorted(OBSTACLE_KEYS)}, got {kind!r}")
         for k in sorted(set(b) - OBSTACLE_KEYS[kind]):
             err("geometry", f"{key}.{k}", f"unknown key for kind {kind!r}; expected {sorted(OBSTACLE_KEYS[kind])}")
+        _check_motion(b, key, dim, err)
         if kind in ("polygon", "mesh"):
             _check_shape(b, "geometry", key, dim, file, err)
             continue
-        if kind == "ellipse":
-            for k in ("center", "semi_axes"):
-                v = b.get(k)
-                if not isinstance(v, list) or len(v) != dim or not all(
-                        isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v):
-                    err("geometry", f"{key}.{k}", f"expected {dim} finite numbers, got {v!r}")
-                b[k] = [float(x) for x in v]
-            if not all(s > 0 for s in b["semi_axes"]):
-                err("geometry", f"{key}.semi_axes", "must be > 0")
-            continue
-        for k in ("min", "max"):
+        for k in ("center", "semi_axes") if kind == "ellipse" else ("min", "max"):
             v = b.get(k)
-            if (not isinstance(v, list) or len(v) != dim
-                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
+            if not finite_numbers(v, dim):
                 err("geometry", f"{key}.{k}", f"expected {dim} finite numbers, got {v!r}")
             b[k] = [float(x) for x in v]
-        if not all(a < c for a, c in zip(b["min"], b["max"])):
+        if kind == "ellipse":
+            if not all(s > 0 for s in b["semi_axes"]):
+                err("geometry", f"{key}.semi_axes", "must be > 0")
+        elif not all(a < c for a, c in zip(b["min"], b["max"])):
             err("geometry", f"{key}.max", "must exceed min on every axis")
+
+
+def _check_motion(b, key, dim, err):
+    """An obstacle's optional `inside`, `velocity` (dim numbers, m/s), `angular_velocity` (rad/s: a number in
+    2D, 3 in 3D); which obstacles may move, and how: sph.moving_obstacles.check."""
+    if "inside" in b and not isinstance(b["inside"], bool):
+        err("geometry", f"{key}.inside", f"expected true or false, got {b['inside']!r}")
+    if "velocity" in b:
+        if not finite_numbers(b["velocity"], dim):
+            err("geometry", f"{key}.velocity", f"expected {dim} finite numbers (m/s), got {b['velocity']!r}")
+        b["velocity"] = [float(x) for x in b["velocity"]]
+    if "angular_velocity" in b:
+        w = b["angular_velocity"]
+        if dim == 2 and not finite_numbers([w], 1):
+            err("geometry", f"{key}.angular_velocity", f"expected a finite number (rad/s, about z in 2D), got {w!r}")
+        if dim == 3 and not finite_numbers(w, 3):
+            err("geometry", f"{key}.angular_velocity", f"expected 3 finite numbers [wx, wy, wz] (rad/s), got {w!r}")
+        b["angular_velocity"] = float(w) if dim == 2 else [float(x) for x in w]
 
 
 def _check_wall_velocity(data, err):
@@ -238,8 +252,7 @@ def _check_wall_velocity(data, err):
         if face not in g["walls"]:
             err("geometry", key, f"face {face!r} is not one of geometry.walls {g['walls']}")
         v = wv[face]
-        if (not isinstance(v, list) or len(v) != dim
-                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
+        if not finite_numbers(v, dim):
             err("geometry", key, f"expected {dim} finite numbers (m/s, case.dim = {dim}), got {v!r}")
         wv[face] = [float(x) for x in v]
         ax = "xyz".index(face[0])
