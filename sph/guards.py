@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit, prange
 
 from . import neighbours as nb
-from .state import FLUID, extended_box
+from .state import FLUID, extended_box, wall_offsets
 
 # dx: how far past a wall face a fluid particle centre may be before it "went through": the first layer of
 # wall particles (dx/2 past the face). In front of it the Adami wall still holds the particle: a lone
@@ -39,9 +39,13 @@ class Unstable(RuntimeError):
 def escape_limits(scene):
     """The box (3 components) a fluid particle centre must stay in: the domain, grown on a wall face by
     WALL_TOLERANCE dx (a centre between the face and the first layer of wall particles is still held by
-    the wall; one at that layer has gone through), on an open face by nothing."""
+    the wall; one at that layer has gone through), to the first layer where it lies further out (a + face
+    on an axis that is not a whole number of dx: 0.83 dx at Lobovsky H/dx 40), on an open face by nothing."""
     lo, hi = np.zeros(3), np.zeros(3)
     lo[: scene.dim], hi[: scene.dim] = extended_box(scene, WALL_TOLERANCE * scene.dx)
+    for face, off in wall_offsets(scene):  # a + face whose first layer is further out (sph.state.wall_offsets)
+        if off > WALL_TOLERANCE:
+            hi["xyz".index(face[0])] += (off - WALL_TOLERANCE) * scene.dx
     return lo, hi
 
 

@@ -22,3 +22,16 @@ def test_offsets_match_the_particles(case, res, faces):
         measured = (beyond.min() - hi[k]) / scene.dx
         expected = dict(offs).get(face, 0.5)
         assert measured == pytest.approx(expected, abs=1e-9)
+
+
+@pytest.mark.parametrize("res,allowed", [(20.0, 0.5), (40.0, 0.8333333333), (80.0, 0.5)])
+def test_escape_limit_is_the_first_layer_or_half_dx(res, allowed):
+    """The escape guard fires at the first wall layer where it lies beyond dx/2 (Lobovsky x+ at H/dx 40: 0.83 dx
+    out), and at dx/2 where the lattice puts it nearer (0.17 dx at 20 and 80); the other faces at dx/2."""
+    from sph.guards import escape_limits
+    scene = load_scene("cases/dam_break_impact_2d.toml", {"numerics.resolution": res})
+    lo, hi = escape_limits(scene)
+    dx, g = scene.dx, scene["geometry"]
+    assert (hi[0] - g["domain_max"][0]) / dx == pytest.approx(allowed, abs=1e-6)
+    assert (g["domain_min"][0] - lo[0]) / dx == pytest.approx(0.5)
+    assert (g["domain_min"][1] - lo[1]) / dx == pytest.approx(0.5)
