@@ -284,4 +284,10 @@ def _check(data, defaults, file):
                 f"of dx = {dx:g} m, got {n:g}")
         if n < 2:
             err("numerics", "resolution", f"dx = {dx:g} m leaves fewer than 2 particles across axis {'xyz'[ax]}")
+    if any(isinstance(b, dict) and "packing" in b for b in g["obstacles"]):
+        from . import ring_packing
+        from .kernels import support_radius
+        from .state import wall_layer_count
 
+        H = support_radius(nu["kernel"], nu["h_over_dx"] * dx)
+        ring_packing.check(data, dx, wall_layer_count(g["wall_layers"], H, dx), err)

@@ -11,12 +11,15 @@ from . import moving_obstacles
 FLUID_KEYS = {"box": {"kind", "min", "max", "velocity", "pressure"},
               "ellipse": {"kind", "center", "semi_axes", "packing", "velocity", "pressure"},
               "polar": {"kind", "center", "radius", "mode", "amplitude", "packing", "velocity", "pressure"},
+              "annulus": {"kind", "center", "radii", "packing", "velocity", "pressure"},
               "polygon": {"kind", "vertices", "velocity", "pressure"}, "mesh": {"kind", "file", "velocity", "pressure"}}
 MOTION_KEYS = {"velocity", "angular_velocity", "inside"}  # optional on every obstacle (sph.moving_obstacles)
-OBSTACLE_KEYS = {"box": {"kind", "min", "max"} | MOTION_KEYS, "ellipse": {"kind", "center", "semi_axes"} | MOTION_KEYS,
-                 "polygon": {"kind", "vertices"} | MOTION_KEYS, "mesh": {"kind", "file"} | MOTION_KEYS}
+OPTIONAL_OBSTACLE_KEYS = MOTION_KEYS | {"packing"}  # "lattice" | "rings": sph.ring_packing.check, once dx is known
+OBSTACLE_KEYS = {"box": {"kind", "min", "max"}, "ellipse": {"kind", "center", "semi_axes"},
+                 "polygon": {"kind", "vertices"}, "mesh": {"kind", "file"}}
+OBSTACLE_KEYS = {kind: keys | OPTIONAL_OBSTACLE_KEYS for kind, keys in OBSTACLE_KEYS.items()}
 OPTIONAL_FLUID_KEYS = {"kind", "packing", "velocity", "pressure"}
-SCALAR_FLUID_KEYS = {"radius", "mode", "amplitude", "vertices", "file"}
+SCALAR_FLUID_KEYS = {"radius", "mode", "amplitude", "vertices", "file", "radii"}
 PACKINGS = ("lattice", "rings")
 PROBE_KINDS = ("pressure", "height")
 PROBE_KEYS = {"name", "kind", "point"}
@@ -48,12 +51,14 @@ def check_geometry(data, file, err):
         extra = set(b) - FLUID_KEYS[kind]
         if extra:
             err("geometry", f"{key}.{sorted(extra)[0]}", f"unknown key for kind {kind!r}; expected {sorted(FLUID_KEYS[kind])}")
-        if kind in ("ellipse", "polar"):
+        if kind in ("ellipse", "polar", "annulus"):
             b.setdefault("packing", "lattice")
             if b["packing"] not in PACKINGS:
                 err("geometry", f"{key}.packing", f"expected one of {list(PACKINGS)}, got {b['packing']!r}")
         if kind == "polar":
             _check_polar(b, key, dim, err)
+        if kind == "annulus":
+            _check_annulus(b, key, err)
         if "pressure" in b:  # Pa, the block's initial pressure, default 0 (sph.state.build_particles)
             if isinstance(b["pressure"], bool) or not isinstance(b["pressure"], (int, float)) \
                     or not math.isfinite(b["pressure"]):
@@ -76,8 +81,8 @@ def check_geometry(data, file, err):
             from .shapes import bounds
 
             bmin, bmax = (list(x) for x in bounds(b))
-        elif kind == "polar":
-            r = b["radius"] * (1 + abs(b["amplitude"]))
+        elif kind in ("polar", "annulus"):
+            r = b["radius"] * (1 + abs(b["amplitude"])) if kind == "polar" else b["radii"][1]
             bmin, bmax = [c - r for c in b["center"]], [c + r for c in b["center"]]
         else:
             if not all(s > 0 for s in b["semi_axes"]):
@@ -161,6 +166,16 @@ def _check_polar(b, key, dim, err):
     if not isinstance(a, num) or isinstance(a, bool) or not math.isfinite(a) or not abs(a) < 1:
         err("geometry", f"{key}.amplitude", f"must be a number with |amplitude| < 1, got {a!r}")
     b["radius"], b["amplitude"] = float(b["radius"]), float(a)
+
+
+def _check_annulus(b, key, err):
+    """An annulus (a spherical shell in 3D): radii = [R_in, R_out], m, 0 <= R_in < R_out."""
+    v = b.get("radii")
+    if v is None:
+        err("geometry", f"{key}.radii", "missing: [R_in, R_out] (m)")
+    if not finite_numbers(v, 2) or not 0 <= v[0] < v[1]:
+        err("geometry", f"{key}.radii", f"expected [R_in, R_out] (m) with 0 <= R_in < R_out, got {v!r}")
+    b["radii"] = [float(x) for x in v]
 
 
 def _check_shape(b, sec, key, dim, file, err):

@@ -9,6 +9,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from . import ring_packing
 from .initial import density_from_pressure, read_particle_file, taylor_green
 from .shapes import bounds, inside_mesh, inside_polygon, read_mesh
 
@@ -53,12 +54,14 @@ def lattice(lo, hi, dx):
     return np.stack([m.ravel() for m in mesh])
 
 
+def wall_layer_count(wall_layers, H, dx):
+    """Wall particle layers: geometry.wall_layers, or (0) enough to cover the kernel support H."""
+    return wall_layers if wall_layers else int(np.ceil(H / dx - 1e-9))
+
+
 def wall_thickness(scene):
     """Wall layers (at least one kernel support) times dx."""
-    layers = scene["geometry"]["wall_layers"]
-    if layers == 0:
-        layers = int(np.ceil(scene.H / scene.dx - 1e-9))
-    return layers * scene.dx
+    return wall_layer_count(scene["geometry"]["wall_layers"], scene.H, scene.dx) * scene.dx
 
 
 def extended_box(scene, t=None):
@@ -87,6 +90,9 @@ def _inside_block(pts, block):
         d = pts - np.array(block["center"])[:, None]
         r = np.sqrt((d**2).sum(axis=0))
         return r <= block["radius"] * polar_stretch(block, d)
+    if block["kind"] == "annulus":
+        r = np.sqrt(((pts - np.array(block["center"])[:, None]) ** 2).sum(axis=0))
+        return (r >= block["radii"][0]) & (r <= block["radii"][1])
     c, s = np.array(block["center"])[:, None], np.array(block["semi_axes"])[:, None]
     return (((pts - c) / s) ** 2).sum(axis=0) <= 1.0
 
@@ -98,6 +104,8 @@ def _corners(block):
     if block["kind"] in ("polygon", "mesh"):
         return list(bounds(block))
     c = np.array(block["center"])
+    if block["kind"] == "annulus":
+        return [c - block["radii"][1], c + block["radii"][1]]
     r = np.array(block["semi_axes"]) if block["kind"] == "ellipse" else block["radius"] * (1 + abs(block["amplitude"]))
     return [c - r, c + r]
 
@@ -231,7 +239,9 @@ def wall_offsets(scene):
 
 
 def build_particles(scene):
-    """Fluid and wall particles of a scene on one lattice of spacing dx, walls outside the domain.
+    """Fluid and wall particles of a scene on one lattice of spacing dx, walls outside the domain; the walls
+    of `packing = "rings"` obstacles and the fluid of `packing = "rings"` blocks on rings (sph.ring_packing,
+    sph.state.rings), no fluid in a ring obstacle.
 
     Velocities and densities follow `[initial]` (sph.initial: hydrostatic, uniform, taylor_green; each
     block's own velocity; fluid particles from a file, with their own rho where the file gives it). A block's
@@ -249,7 +259,11 @@ def build_particles(scene):
     pts = lattice(lo - shift_lo * dx, hi + shift_hi * dx, dx)
     inner = np.all((pts >= lo[:, None]) & (pts <= hi[:, None]), axis=0)
     for b in g["obstacles"]:  # wall blocks inside the domain: their lattice points (outside the shape when
-        inner &= _inside_block(pts, b) != b.get("inside", True)  # inside = false) are wall particles
+        if not ring_packing.is_rings(b):  # inside = false) are wall particles
+            inner &= _inside_block(pts, b) != b.get("inside", True)
+    ring_obstacles = any(ring_packing.is_rings(b) for b in g["obstacles"])
+    # a ring obstacle's lattice points inside the domain are neither wall nor fluid (dropped)
+    no_fluid = ring_packing.in_ring_obstacle(pts, g["obstacles"]) if ring_obstacles else np.zeros(pts.shape[1], bool)
     is_fluid = np.zeros(pts.shape[1], dtype=bool)
     depth_top = np.full(pts.shape[1], np.nan)
     gvec = np.array(scene.vector("physics", "gravity"))
@@ -260,14 +274,20 @@ def build_particles(scene):
     for b in g["fluid"]:
         bvel = np.array(b.get("velocity", [0.0] * dim), dtype=np.float64)[:, None]
         if b.get("packing") == "rings":
-            p, v = polar_rings(b, dx) if b["kind"] == "polar" else rings(b["center"], b["semi_axes"], dx)
+            if b["kind"] == "annulus":
+                p, v = ring_packing.annulus(b["center"], *b["radii"], dx)
+            else:
+                p, v = polar_rings(b, dx) if b["kind"] == "polar" else rings(b["center"], b["semi_axes"], dx)
+            if ring_obstacles:
+                free = ~ring_packing.in_ring_obstacle(p, g["obstacles"])
+                p, v = p[:, free], v[free]
             ring_pts.append(p)
             ring_vol.append(v)
             ring_vel.append(np.repeat(bvel, p.shape[1], axis=1))
             ring_rho.append(np.full(p.shape[1], np.nan))
             ring_p.append(np.full(p.shape[1], b.get("pressure", 0.0)))
             continue
-        inside = _inside_block(pts, b) & inner & ~is_fluid
+        inside = _inside_block(pts, b) & inner & ~is_fluid & ~no_fluid
         is_fluid |= inside
         vel[:, inside] = bvel
         p_block[inside] = b.get("pressure", 0.0)
@@ -278,7 +298,7 @@ def build_particles(scene):
             depth_top[inside] = top - up @ pts[:, inside]
     vol = np.full(pts.shape[1], dx**dim)
     if ring_pts and gnorm > 0:
-        raise ValueError("packing = \"rings\" is for drops without gravity")
+        raise ValueError("packing = \"rings\" (drops, annuli) is for scenes without gravity")
     if scene["initial"]["file"]:  # fluid particles from a file (checked by the scene), volume dx^dim each
         fp, fv, frho = read_particle_file(scene["initial"]["file"], dim)
         ring_pts.append(fp)
@@ -297,6 +317,16 @@ def build_particles(scene):
         is_fluid = np.concatenate([is_fluid, np.ones(rp.shape[1], dtype=bool)])
         depth_top = np.concatenate([depth_top, np.full(rp.shape[1], np.nan)])
         inner = np.concatenate([inner, np.ones(rp.shape[1], dtype=bool)])
+    if ring_obstacles:  # the ring-packed obstacles' walls (sph.ring_packing), after the fluid
+        wp, wv = ring_packing.obstacle_walls(g["obstacles"], wall_layer_count(g["wall_layers"], scene.H, dx), dx)
+        nw = wp.shape[1]
+        pts, vol = np.concatenate([pts, wp], axis=1), np.concatenate([vol, wv])
+        vel = np.concatenate([vel, np.zeros((dim, nw))], axis=1)
+        given_rho = np.concatenate([given_rho, np.full(nw, np.nan)])
+        p_block = np.concatenate([p_block, np.zeros(nw)])
+        is_fluid = np.concatenate([is_fluid, np.zeros(nw, dtype=bool)])
+        depth_top = np.concatenate([depth_top, np.full(nw, np.nan)])
+        inner = np.concatenate([inner, np.zeros(nw, dtype=bool)])
     if not is_fluid.any():
         raise ValueError(f"scene {scene.name}: the fluid blocks hold no particle at dx = {dx:g} m")
     is_wall = ~inner
