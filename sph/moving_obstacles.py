@@ -6,9 +6,11 @@ number in 2D, about z; [wx, wy, wz] in 3D) about its centre c; its wall particle
 Adams (2012) no-slip ghost velocity 2 v_w - vtilde with v_w = V + Omega x (x_s - c) (sph/terms/walls.py), x_s
 the surface point nearest the wall particle x (for a sphere c + R (x - c)/|x - c|: the ghost mirrors the fluid
 about the surface, and Omega x (x - c) would lag by 2 Omega times the particle's depth; measured on
-cases/taylor_couette_2d.toml at 20 across with particle_mass = "dx": steady m_l2 3.46 % instead of 2.63 %), as a moving face does
+cases/taylor_couette_2d.toml at 20 across with particle_mass = "dx" and lattice walls: steady m_l2 3.46 % instead of
+2.63 %), as a moving face does
 (geometry.wall_velocity). No per-particle array: the wall pass finds a wall particle's
-obstacle by an exact membership test on the obstacle's parameters in prm (`parameters`), so only shapes
+obstacle by an exact membership test on the obstacle's parameters in prm (`parameters`; ring walls,
+packing = "rings", lie (k + 1/2) dx from the surface, well clear of its tolerance), so only shapes
 with such a test may move, and only along their own surface where fluid can touch it:
 - a box translates (velocity) along the axes it spans: its faces across the motion lie on the domain's
   boundary (periodic or walled), so no fluid meets a surface moving along its normal;

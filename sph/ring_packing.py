@@ -8,7 +8,7 @@ across, a steady error that grew with resolution). On rings both the wall and th
 - An obstacle circle/sphere of radius R (kind = "ellipse", equal semi_axes): n_layers rings at
   r_k = R -/+ (k + 1/2) dx, k = 0..n_layers-1 (inward for inside = true, outward for inside = false), n_layers
   as many as the domain's wall faces have (geometry.wall_layers, 0: enough for the kernel support,
-  sph.state.wall_layer_count); ring k owns the shell [r_k - dx/2, r_k + dx/2) (clipped at r = 0).
+  sph.scene.wall_layer_count); ring k owns the shell [r_k - dx/2, r_k + dx/2) (clipped at r = 0).
 - An annulus R_in <= r <= R_out: M = max(round((R_out - R_in)/dx), 1) rings at r_k = R_in + (k + 1/2) dr,
   dr = (R_out - R_in)/M, ring k owning [R_in + k dr, R_in + (k + 1) dr). With R_in and R_out on ring walls' radii
   the fluid's rings continue the walls' at the same spacing (a gap of a whole number of dx: dr = dx).

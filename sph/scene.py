@@ -102,6 +102,12 @@ class Scene:
         return copy.deepcopy(self.data)
 
 
+def wall_layer_count(wall_layers, H, dx):
+    """Wall particle layers (faces and ring obstacles): geometry.wall_layers, or (0) enough to cover the kernel
+    support H."""
+    return wall_layers if wall_layers else int(math.ceil(H / dx - 1e-9))
+
+
 def _type_name(v):
     return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
             list: "an array", dict: "a table"}.get(type(v), type(v).__name__)
@@ -287,7 +293,6 @@ def _check(data, defaults, file):
     if any(isinstance(b, dict) and "packing" in b for b in g["obstacles"]):
         from . import ring_packing
         from .kernels import support_radius
-        from .state import wall_layer_count
 
         H = support_radius(nu["kernel"], nu["h_over_dx"] * dx)
         ring_packing.check(data, dx, wall_layer_count(g["wall_layers"], H, dx), err)

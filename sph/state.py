@@ -11,6 +11,7 @@ import numpy as np
 
 from . import ring_packing
 from .initial import density_from_pressure, read_particle_file, taylor_green
+from .scene import wall_layer_count
 from .shapes import bounds, inside_mesh, inside_polygon, read_mesh
 
 FLUID, WALL = 0, 1
@@ -52,11 +53,6 @@ def lattice(lo, hi, dx):
             for k in range(len(lo))]
     mesh = np.meshgrid(*axes, indexing="ij")
     return np.stack([m.ravel() for m in mesh])
-
-
-def wall_layer_count(wall_layers, H, dx):
-    """Wall particle layers: geometry.wall_layers, or (0) enough to cover the kernel support H."""
-    return wall_layers if wall_layers else int(np.ceil(H / dx - 1e-9))
 
 
 def wall_thickness(scene):
