@@ -7,7 +7,9 @@ semi_axes R1) with angular_velocity Omega, and a circle of radius R2 with inside
 it) at rest, about the same centre. At each probe time of Morris et al.'s series (validation.metrics.PROBE_TIMES)
 and at t_end, the fluid's u_theta = (-(y - c_y) u + (x - c_x) v) / r is averaged over rings of width dx
 from R1, beside the series averaged over the same particles; metrics relative to the wall speed Omega R1
-(validation.metrics.profile_metrics: m_l2_/m_linf_ at each probe time and at t_end, "_steady").
+(validation.metrics.profile_metrics: m_l2_/m_linf_ at each probe time and at t_end, "_steady"). With the case's
+walls and fluid on rings (packing = "rings", sph.ring_packing: fluid rings at R1 + (k + 1/2) dx) each ring of
+width dx starts with one ring of particles.
 """
 import numpy as np
 import pandas as pd
