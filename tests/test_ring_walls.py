@@ -194,6 +194,22 @@ def test_base_scene_is_good(tmp_path):
     assert P.n_fluid == len(ring_packing.annulus([0.5, 0.5], 0.2, 0.35, 0.05)[1])
 
 
+def test_annulus_on_the_lattice(tmp_path):
+    """kind = "annulus" with packing = "lattice": the lattice points R_in <= r <= R_out, volume dx^2 each."""
+    (tmp_path / "scene.toml").write_text(BASE.replace('radii = [0.2, 0.35]\npacking = "rings"', "radii = [0.2, 0.35]")
+                                         .replace('semi_axes = [0.2, 0.2]\npacking = "rings"', "semi_axes = [0.1, 0.1]"))
+    scene = load_scene(tmp_path / "scene.toml")
+    P = build_particles(scene)
+    lat = (np.arange(20) + 0.5) * scene.dx
+    x, y = np.meshgrid(lat, lat, indexing="ij")
+    r = np.hypot(x - 0.5, y - 0.5)
+    fluid = P.pos[:, P.tag == FLUID]
+    assert P.n_fluid == ((r >= 0.2) & (r <= 0.35)).sum() > 100
+    rf = _radii(fluid, [0.5, 0.5])
+    assert rf.min() >= 0.2 and rf.max() <= 0.35
+    assert np.allclose(P.mass[P.tag == FLUID] * mass_factor(scene), scene["fluid"]["rho0"] * scene.dx**2, rtol=1e-14)
+
+
 @pytest.mark.parametrize("name,text,words", BAD, ids=[b[0] for b in BAD])
 def test_bad_ring_input(name, text, words, tmp_path, rejected):
     scene = tmp_path / "scene.toml"
