@@ -102,6 +102,12 @@ class Scene:
         return copy.deepcopy(self.data)
 
 
+def wall_layer_count(wall_layers, H, dx):
+    """Wall particle layers (faces and ring obstacles): geometry.wall_layers, or (0) enough to cover the kernel
+    support H."""
+    return wall_layers if wall_layers else int(math.ceil(H / dx - 1e-9))
+
+
 def _type_name(v):
     return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
             list: "an array", dict: "a table"}.get(type(v), type(v).__name__)
@@ -284,4 +290,9 @@ def _check(data, defaults, file):
                 f"of dx = {dx:g} m, got {n:g}")
         if n < 2:
             err("numerics", "resolution", f"dx = {dx:g} m leaves fewer than 2 particles across axis {'xyz'[ax]}")
+    if any(isinstance(b, dict) and "packing" in b for b in g["obstacles"]):
+        from . import ring_packing
+        from .kernels import support_radius
 
+        H = support_radius(nu["kernel"], nu["h_over_dx"] * dx)
+        ring_packing.check(data, dx, wall_layer_count(g["wall_layers"], H, dx), err)
