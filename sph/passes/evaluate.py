@@ -33,7 +33,7 @@ CALLS = (
     ("density_summation", "interactions", ["init_rates(fl, prm, acc, drho)"]),
     (None, "interactions", ["if TVF: accb[:] = 0.0"]),  # the transport velocity's background acceleration
     (None, "interactions",
-     ["pair_rates(pos, vel, rho, prr, irho, mass, fl, start, gncell, strips, prm, wx, grho, cvis, vel_prev, accb, "
+     ["pair_rates(pos, vel, rho, prr, irho, mass, fl, start, fstart, gncell, strips, prm, wx, grho, cvis, vel_prev, accb, "
       "acc, drho)"]),
     ("surface_forces", "interactions",
      [f"surface_forces(pos, rho, irho, mass, fl, nhat, nmag, wsurf, {_LISTS}, cap, prm, acc)"]),

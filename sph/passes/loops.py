@@ -40,6 +40,7 @@ def NAME(ARGS):
                 cx = c % nx
                 cy = (c // nx) % ny
                 cz = c // (nx * ny) if DIM == 3 else 0
+                # @cell
                 for k in range(2 * NFROW):
                     scratch[s, k] = 0
                 for i in range(start[c], start[c + 1]):

@@ -42,7 +42,7 @@ division are not (measured: removing either changes nothing).
 
 PIECES = {
     "loop": "pair",
-    "args": "pos, vel, rho, prr, irho, mass, fl, start, ncell, strips, prm, wx, grho, cvis, vtr, accb, acc, drho",
+    "args": "pos, vel, rho, prr, irho, mass, fl, start, fstart, ncell, strips, prm, wx, grho, cvis, vtr, accb, acc, drho",
     "doc": DOC,
     # gxr, gyr, gzr: the renormalised density gradients (antuono_2010); cvis: viscosity_moment's c_i;
     # tx, ty, tz: the transport velocity u~ and abx, aby, abz: its background acceleration a_b (adami_2013)
@@ -69,6 +69,12 @@ bs = series_coefficients(a)
 b0, b1, b2, b3, b4, b5 = bs[0], bs[1], bs[2], bs[3], bs[4], bs[5]
 gx, gy, gz = prm[I_G], prm[I_G + 1], prm[I_G + 2]
 pb = prm[I_PTV]
+''',
+    # a cell with no fluid particle in its 3^d cells: its pairs are wall-wall, whose terms carry f_i or
+    # f_j (exact zeros), so it is skipped (dam_break_2d at a/dx 20: half the particles are walls)
+    "cell": '''
+if _fluid_near(fstart, cx, cy, cz, ncell) == 0:
+    continue
 ''',
     "i": '''
 fi = fl[i]

@@ -97,6 +97,34 @@ def _pair_run(row, rx, i, c, cx, cy, cz, start, ncell, xi, wx, px, ws, s):
 
 
 @njit(inline="always")
+def _fluid_near(fstart, cx, cy, cz, ncell):
+    """Number of fluid particles in the 3^d cells around cell (cx, cy, cz) (fstart: the fluid prefix count
+    per cell of the last sort), a superset of its half stencil. 0: every pair of the cell's particles is
+    between walls, and a pair pass whose terms carry f_i or f_j adds exact zeros for it (a scalar out, no
+    tuple: see pair_rates' DOC on aliases)."""
+    nx = ncell[0]
+    n = 0
+    for oz in range(-1 if DIM == 3 else 0, 2 if DIM == 3 else 1):
+        z = 0
+        if DIM == 3:
+            z = wrap_cell(cz + oz, ncell[2], PZ)
+        if z < 0:
+            continue
+        for oy in range(-1, 2):
+            y = wrap_cell(cy + oy, ncell[1], PY)
+            if y < 0:
+                continue
+            base = nx * (y + ncell[1] * z)
+            if not PX or (cx >= 1 and cx <= nx - 2):
+                n += fstart[base + min(cx + 1, nx - 1) + 1] - fstart[base + max(cx - 1, 0)]
+            else:
+                for ox in range(-1, 2):
+                    x = wrap_cell(cx + ox, nx, PX)
+                    n += fstart[base + x + 1] - fstart[base + x]
+    return n
+
+
+@njit(inline="always")
 def _grad_masked(r, q, cg, H):
     """F = W'(r)/r, and 0 for r >= H without a branch (Wendland: t = max(1 - q, 0))."""
     if GRAD_WENDLAND:
