@@ -302,7 +302,10 @@ def test_impact_scene_coarse_run(openfoam, tmp_path):
     assert list(series.columns) == ["t", "t_nd", "p_1", "p_3", "p_4"]
     for q in ("time", "peak", "impulse"):
         assert math.isfinite(row[f"m_impact_{q}_s1"]) and f"m_impact_{q}_rel_err_s1" in row
-    assert row["m_impact_time_s1"] < row["m_impact_time_s4"]
+    # wetted from the floor up: each sensor's first p > 0.05 rho g H (at 5 cells per H with the scene's slip walls
+    # sensor 4 peaks at ~0.35 rho g H, below the impact level 0.5 of m_impact_time_s4, so that may be None)
+    wet = [series["t_nd"][series[f"p_{k}"] > 0.05].min() for k in (1, 4)]
+    assert math.isfinite(wet[1]) and wet[0] < wet[1]
 
 
 def test_solver_end_within_half_a_step():
