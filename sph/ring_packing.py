@@ -20,12 +20,12 @@ rho0 V / s (sph.state.mass_factor).
 import numpy as np
 
 
-def shells(center, radii, r0, r1, dx):
+def shells(center, radii, r0, r1, dx, k0=0):
     """Points (dim, n) and volumes (n,) of rings (2D) / Fibonacci shells (3D) of radii `radii` about `center`,
-    ring k owning the shell r0[k] <= r < r1[k]."""
+    ring k owning the shell r0[k] <= r < r1[k]; ring k is turned by k0 + k (odd: half a spacing in 2D)."""
     dim = len(center)
     pts, vol = [], []
-    for k, (r, a, b) in enumerate(zip(radii, r0, r1)):
+    for k, (r, a, b) in enumerate(zip(radii, r0, r1), start=k0):
         if dim == 2:
             n = max(int(round(2 * np.pi * r / dx)), 1)
             th = 2 * np.pi * (np.arange(n) + 0.5 * (k % 2)) / n

@@ -144,26 +144,10 @@ def rings(center, semi_axes, dx):
     K = max(int(round(Re / dx - 0.5)), 1)
     dr = Re / (K + 0.5)
     # a point at the centre owns the ball of radius dr/2; shell k (radius k dr) owns [(k - 1/2) dr, (k + 1/2) dr)
-    pts = [np.zeros((dim, 1))]
-    vol = [np.array([np.pi * (0.5 * dr) ** 2 if dim == 2 else 4 / 3 * np.pi * (0.5 * dr) ** 3])]
-    for k in range(1, K + 1):
-        r = k * dr
-        r0, r1 = (k - 0.5) * dr, (k + 0.5) * dr
-        if dim == 2:
-            n = max(int(round(2 * np.pi * r / dx)), 1)
-            th = 2 * np.pi * (np.arange(n) + 0.5 * (k % 2)) / n
-            p = r * np.stack([np.cos(th), np.sin(th)])
-            shell = np.pi * (r1**2 - r0**2)
-        else:
-            n = max(int(round(4 * np.pi * r * r / dx**2)), 1)
-            i = np.arange(n) + 0.5
-            z = 1 - 2 * i / n
-            phi = np.pi * (1 + 5**0.5) * i + k
-            rxy = np.sqrt(1 - z * z)
-            p = r * np.stack([rxy * np.cos(phi), rxy * np.sin(phi), z])
-            shell = 4 / 3 * np.pi * (r1**3 - r0**3)
-        pts.append(p)
-        vol.append(np.full(n, shell / n))
+    centre = np.array([np.pi * (0.5 * dr) ** 2 if dim == 2 else 4 / 3 * np.pi * (0.5 * dr) ** 3])
+    k = np.arange(1, K + 1)
+    sp, sv = ring_packing.shells(np.zeros(dim), k * dr, (k - 0.5) * dr, (k + 0.5) * dr, dx, k0=1)
+    pts, vol = [np.zeros((dim, 1)), sp], [centre, sv]
     p = np.concatenate(pts, axis=1) * (s / Re)[:, None] + np.asarray(center, dtype=float)[:, None]
     return p, np.concatenate(vol) * (np.prod(s) / Re**dim)
 

@@ -1,5 +1,4 @@
 """sph.state.wall_offsets says where a + face's first wall layer really is (the lattice runs from domain_min)."""
-import numpy as np
 import pytest
 
 from sph.scene import load_scene
