@@ -71,7 +71,7 @@ gx, gy, gz = prm[I_G], prm[I_G + 1], prm[I_G + 2]
 pb = prm[I_PTV]
 ''',
     # a cell with no fluid particle in its 3^d cells: its pairs are wall-wall, whose terms carry f_i or
-    # f_j (exact zeros), so it is skipped (dam_break_2d at a/dx 20: half the particles are walls)
+    # f_j (exact zeros), so it is skipped (dam_break_3d at a/dx 12, 94 % walls: 22.0 -> 3.6 ms per call on one thread)
     "cell": '''
 if _fluid_near(fstart, cx, cy, cz, ncell) == 0:
     continue
