@@ -19,6 +19,8 @@ rho0 V / s (sph.state.mass_factor).
 """
 import numpy as np
 
+from .scene_geometry import PACKINGS
+
 
 def shells(center, radii, r0, r1, dx, k0=0):
     """Points (dim, n) and volumes (n,) of rings (2D) / Fibonacci shells (3D) of radii `radii` about `center`,
@@ -95,8 +97,8 @@ def check(data, dx, layers, err):
     for i, b in enumerate(g["obstacles"]):
         key = f"obstacles[{i}].packing"
         packing = b.get("packing", "lattice")
-        if packing not in ("lattice", "rings"):
-            err("geometry", key, f"expected one of ['lattice', 'rings'], got {packing!r}")
+        if packing not in PACKINGS:
+            err("geometry", key, f"expected one of {list(PACKINGS)}, got {packing!r}")
         if packing == "lattice":
             continue
         if b["kind"] != "ellipse" or len(set(b["semi_axes"])) > 1:

@@ -243,7 +243,7 @@ def build_particles(scene):
             inner &= _inside_block(pts, b) != b.get("inside", True)
     ring_obstacles = any(ring_packing.is_rings(b) for b in g["obstacles"])
     # a ring obstacle's lattice points inside the domain are neither wall nor fluid (dropped)
-    no_fluid = ring_packing.in_ring_obstacle(pts, g["obstacles"]) if ring_obstacles else np.zeros(pts.shape[1], bool)
+    no_fluid = ring_packing.in_ring_obstacle(pts, g["obstacles"])
     is_fluid = np.zeros(pts.shape[1], dtype=bool)
     depth_top = np.full(pts.shape[1], np.nan)
     gvec = np.array(scene.vector("physics", "gravity"))
@@ -258,9 +258,8 @@ def build_particles(scene):
                 p, v = ring_packing.annulus(b["center"], *b["radii"], dx)
             else:
                 p, v = polar_rings(b, dx) if b["kind"] == "polar" else rings(b["center"], b["semi_axes"], dx)
-            if ring_obstacles:
-                free = ~ring_packing.in_ring_obstacle(p, g["obstacles"])
-                p, v = p[:, free], v[free]
+            free = ~ring_packing.in_ring_obstacle(p, g["obstacles"])
+            p, v = p[:, free], v[free]
             ring_pts.append(p)
             ring_vol.append(v)
             ring_vel.append(np.repeat(bvel, p.shape[1], axis=1))

@@ -207,12 +207,9 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, lo, cell, ncell, prm, 
                     ie = 0.0
                     if ART_VISC or VISC == ESPANOL_REVENGA_2003:
                         ie = 1.0 / (r2 + eta2)
-                    if ART_VISC:
-                        if NO_SLIP:  # walls at rest
-                            fa = monaghan_1992(F, vr, ie, h, alpha, c0, rhoi, rho[j])
-                        else:  # free slip: walls at their ghost velocity
-                            vra = (ui - uj) * dx + (vi - vj) * dy + (wi - wj) * dz
-                            fa = monaghan_1992(F, vra, ie, h, alpha, c0, rhoi, rho[j])
+                    if ART_VISC:  # walls at rest (no slip) or at their ghost velocity (free slip)
+                        vra = vr if NO_SLIP else (ui - uj) * dx + (vi - vj) * dy + (wi - wj) * dz
+                        fa = monaghan_1992(F, vra, ie, h, alpha, c0, rhoi, rho[j])
                         gxp += fa * dx
                         gyp += fa * dy
                         gzp += fa * dz

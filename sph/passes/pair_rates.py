@@ -141,11 +141,10 @@ if TVF:  # Adami et al. 2013: background pressure (all j) and extra stress (flui
 if ART_VISC or VISC == ESPANOL_REVENGA_2003:
     ie = 1.0 / (r2 + eta2)
 if ART_VISC:
-    if NO_SLIP:  # walls at rest (the continuity one)
-        fa = monaghan_1992(F, vr, ie, h, alpha, c0, rhoi, rho[j])
-    else:  # free slip: walls at their ghost velocity, as the viscous terms see them (no friction along a wall)
-        vra = (ui - uj) * dx + (vi - vj) * dy + (wi - wj) * dz
-        fa = monaghan_1992(F, vra, ie, h, alpha, c0, rhoi, rho[j])
+    # v_ij.r_ij with walls at rest (vr, no slip) or at their ghost velocity, as the viscous terms see them
+    # (free slip: no friction along a wall)
+    vra = vr if NO_SLIP else (ui - uj) * dx + (vi - vj) * dy + (wi - wj) * dz
+    fa = monaghan_1992(F, vra, ie, h, alpha, c0, rhoi, rho[j])
     gxp += fa * dx
     gyp += fa * dy
     gzp += fa * dz
