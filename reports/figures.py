@@ -58,7 +58,8 @@ def _save(fig, path: Path) -> Path:
     with plt.rc_context(_STYLE):
         # fixed canvas (no bbox_inches="tight") so every PNG has the same pixel size
         fig.tight_layout()
-        fig.savefig(path, dpi=DPI, format="png", pil_kwargs={"optimize": True})
+        # zlib level 6 (PIL's default): optimize=True made files ~3 % smaller for ~4x the encoding time
+        fig.savefig(path, dpi=DPI, format="png")
     plt.close(fig)
     return path
 

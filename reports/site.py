@@ -5,8 +5,11 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
+import multiprocessing
+import os
 import shutil
 import tempfile
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import pandas as pd
@@ -18,6 +21,7 @@ from .scene import case_scene, dimensionless_groups, scene_rows, variant_rows
 from .table import ReportInputError, Run, environment, not_ok_rows, run_rows
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
+MIN_CASES_PER_JOB = 3  # a worker's start (imports: ~2 s) pays off from about 3 case pages
 MARKER = ".sph-report"  # marks a folder this module wrote, so a rebuild may replace it
 
 
@@ -82,6 +86,24 @@ def _case_page(env, site: Path, case: str, runs: list[Run], grows: list[dict], c
     return summary, page.manifest
 
 
+def _one_case_page(site, case, runs, grows, common, cases_dir):
+    return _case_page(_env(), site, case, runs, grows, common, cases_dir)
+
+
+def _case_pages(site, cases, runs, grows, common, cases_dir):
+    """(summary, manifest) of each case page, in the order of `cases`. The pages are independent and their
+    figures (matplotlib, pyvista) are most of a report's time, so with several cases they are written by
+    worker processes, one per core (SPH_REPORT_JOBS, default the cores; 1: in this process)."""
+    jobs = int(os.environ.get("SPH_REPORT_JOBS", 0) or os.cpu_count() or 1)
+    jobs = max(1, min(jobs, len(cases) // MIN_CASES_PER_JOB))
+    if jobs == 1:
+        return [_one_case_page(site, c, runs, grows, common, cases_dir) for c in cases]
+    # spawn: a fork would copy this process's threads (OpenMP, VTK) in whatever state they are
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as ex:
+        futs = [ex.submit(_one_case_page, site, c, runs, grows, common, cases_dir) for c in cases]
+        return [f.result() for f in futs]
+
+
 def write_site(site: Path, table_path: Path, runs: list[Run], cases_dir: Path | None = None):
     env = _env()
     cases = sorted({r.case for r in runs})
@@ -89,8 +111,7 @@ def write_site(site: Path, table_path: Path, runs: list[Run], cases_dir: Path | 
                   cases=[dict(name=c, href=case_href(c)) for c in cases])
     grows = gate_rows(runs)
     manifest, case_summaries = {}, []
-    for case in cases:
-        summary, figs = _case_page(env, site, case, runs, grows, common, cases_dir)
+    for summary, figs in _case_pages(site, cases, runs, grows, common, cases_dir):
         case_summaries.append(summary)
         manifest.update(figs)
     index = env.get_template("index.html.j2").render(

@@ -317,3 +317,20 @@ def test_impact_page_draws_sensor_one_close_up_and_impulse_for_every_solver(tmp_
     plotted = set(page.manifest[page.src("impulse_s1.png")]["run_keys"])
     assert plotted == {r.run_key for r in series_runs(page)}
     assert {r.solver for r in runs if r.run_key in plotted} == {"sph", "interfoam"}
+
+
+def test_case_pages_in_worker_processes_same_site(site, tmp_path, monkeypatch):
+    """The case pages written by two worker processes (reports.site._case_pages) are the pages one process
+    writes: the same files, the same HTML (but the generation time) and the same figure manifest."""
+    from reports import site as S
+
+    monkeypatch.setattr(S, "MIN_CASES_PER_JOB", 1)
+    monkeypatch.setenv("SPH_REPORT_JOBS", "2")
+    out = tmp_path / "site"
+    B.build_report(site["table"], out, runs_root=site["runs_root"], cases_dir=site["cases_dir"])
+    files = sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file())
+    assert files == sorted(p.relative_to(site["out"]).as_posix() for p in site["out"].rglob("*") if p.is_file())
+    stamp = re.compile(r"\d{4}-\d\d-\d\d \d\d:\d\d UTC")
+    one, two = _pages(site["out"]), _pages(out)
+    assert {k: stamp.sub("", v) for k, v in two.items()} == {k: stamp.sub("", v) for k, v in one.items()}
+    assert (out / "figures.json").read_text() == (site["out"] / "figures.json").read_text()

@@ -32,6 +32,7 @@ def NAME(ARGS):
     L = prm[I_L:I_L + 3]
     # @setup
     buf = cuda.local.array(CAP, np.int64)
+    ws = 0  # _hits' x windows: CPU only
     n = rho.shape[0]
     for i in range(cuda.grid(1), n, cuda.gridsize(1)):
         # @i

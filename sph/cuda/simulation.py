@@ -202,30 +202,30 @@ class CudaSimulation:
         """Sort, then density (summation) or EOS, walls, normals, forces: fills acc, drho (on the device)."""
         self.sort()
         m, D, k, run = self.mod, self.dev, self._k, self.passes
-        cells = (self._sortbuf["start"], *self._cells)
+        cells = (self._sortbuf["start"], *self._cells)  # gather passes: then xref, wx (unused here: sph.cuda.step_template._hits)
         prm = D["prm"]
         pos, vel, rho, p, prr, irho, mass, fl = (D[n] for n in ("pos", "vel", "rho", "p", "prr", "irho", "mass",
                                                                   "fl"))
         if "density_summation" in run:
-            k(m.density_summation)(pos, mass, fl, rho, p, prr, irho, *cells, self.cap, prm)
+            k(m.density_summation)(pos, mass, fl, rho, p, prr, irho, *cells, pos, 0.0, self.cap, prm)
         else:  # the EOS and the initial rates in one kernel, as the CPU step (sph/passes/evaluate.py)
             k(m.eos_and_rates)(rho, fl, p, prr, irho, prm, D["acc"], D["drho"])
         k(m.wall_extrapolation)(pos, vel, rho, p, prr, irho, fl, cells[0], self._sortbuf["fstart"], *self._cells,
-                                prm)
+                                pos, math.inf, prm)
         if "colour_pairs" in run:
             k(m.colour_pairs)(pos, mass, irho, fl, *cells, prm, D["nhat"], D["shift"])
             k(m.colour_finish)(fl, prm, D["nhat"], D["nmag"], D["wsurf"], D["shift"])
         if "density_gradient" in run:
-            k(m.density_gradient)(pos, mass, rho, irho, fl, *cells, self.cap, prm, D["grho"])
+            k(m.density_gradient)(pos, mass, rho, irho, fl, *cells, pos, 0.0, self.cap, prm, D["grho"])
         if "viscosity_moment" in run:
-            k(m.viscosity_moment)(pos, mass, rho, irho, fl, *cells, self.cap, prm, D["cvis"])
+            k(m.viscosity_moment)(pos, mass, rho, irho, fl, *cells, pos, 0.0, self.cap, prm, D["cvis"])
         if "density_summation" in run:
             k(m.init_rates)(fl, prm, D["acc"], D["drho"])
         k(m.pair_rates)(pos, vel, rho, prr, irho, mass, fl, *cells, prm, D["bs"], D["grho"], D["cvis"], D["acc"],
                         D["drho"], D["nnb"])
         if "surface_forces" in run:
-            k(m.surface_forces)(pos, rho, irho, mass, fl, D["nhat"], D["nmag"], D["wsurf"], *cells, self.cap, prm,
-                                D["acc"])
+            k(m.surface_forces)(pos, rho, irho, mass, fl, D["nhat"], D["nmag"], D["wsurf"], *cells, pos, 0.0, self.cap,
+                                prm, D["acc"])
         self._stale = True
 
     # ---- reductions and guard rails -------------------------------------------------------------------

@@ -15,6 +15,7 @@ functions (sph/terms/, sph.kernels, sph.eos, min_image, wrap_cell, _run, _grad) 
 # ==== CONFIG (replaced by sph.cuda.scheme) ====
 from sph.passes._defaults import *  # noqa: F403
 from sph.passes.cells import ALL, NROW, NSX, OTHERS, _grad, _run  # noqa: F401
+from sph.passes.walls import _wall_particle  # noqa: F401
 from numba import cuda
 CAP, CACHE = 256, False
 # ==== END CONFIG ====
@@ -57,10 +58,12 @@ def _sep(pos, i, j, L):
 
 
 @cuda.jit(device=True)
-def _hits(pos, fl, i, which, buf, start, lo, cell, ncell, L, H2):
+def _hits(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx):
     """Neighbours j of particle i with |r_ij| < H into buf (a thread's local array of CAP), in cell
     order; returns their number, at most CAP (pair_rates counts the neighbours of every fluid particle,
-    nnb, and the step stops when one has CAP - 1 or more: sph.cuda.simulation)."""
+    nnb, and the step stops when one has CAP - 1 or more: sph.cuda.simulation). The whole 3^d cells: the
+    CPU's x windows (xref, ws, wx: sph/passes/cells.py) walk from the previous particle of a thread, which
+    on the device is another cell's."""
     cx, cy, cz = _home(pos, i, lo, cell, ncell)
     nh = 0
     for row in range(NROW):
@@ -77,6 +80,19 @@ def _hits(pos, fl, i, which, buf, start, lo, cell, ncell, L, H2):
                     buf[nh] = j
                     nh += 1
     return nh
+
+
+@cuda.jit(cache=CACHE)
+def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell, ncell, xref, wx, prm):
+    """sph/passes/walls.py's pass with one thread per wall particle (the CPU's walks blocks of particles).
+    Its x windows start afresh for every particle; the caller passes wx = inf (the device's cells are not
+    sorted by x within a cell), so they hold the whole runs."""
+    ws = cuda.local.array(2 * NROW + 1, np.int64)
+    n = rho.shape[0]
+    for w in range(cuda.grid(1), n, cuda.gridsize(1)):
+        if fl[w] == 0.0:
+            ws[2 * NROW] = -1
+            _wall_particle(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell, ncell, xref, wx, prm, w, ws)
 
 
 @cuda.jit(cache=CACHE)

@@ -71,20 +71,59 @@ def _run(row, sx, cx, cy, cz, ncell):
 
 
 @njit(inline="always")
-def _hits(pos, fl, i, which, buf, start, lo, cell, ncell, L, H2):
-    """Neighbours j of particle i with |r_ij| < H into buf, in cell order; returns their number.
-    which: ALL (j = i too), OTHERS (j != i) or FLUID_J (fluid j). Branch-free: every candidate is
-    stored, and the count advances only for a neighbour (a data-dependent branch per candidate costs
-    more than the store; about a third of the candidates of the 3^d cells are neighbours)."""
-    cx, cy, cz = _home(pos, i, lo, cell, ncell)
+def _gather_cell(pos, xref, i, ws, lo, cell, ncell):
+    """The cell (cx, cy, cz) whose 3^d cells a gather visits for particle i, and whether its x windows
+    (_xwindow) start afresh: x periodic, i's cell now (no windows); else i's cell at the last sort
+    (xref = pos_ref, the sorted positions: its 3^d cells hold every neighbour, as for the pair passes),
+    fresh when it is not the cell of the previous particle of this block (ws[2 NROW])."""
+    if PX:
+        cx, cy, cz = _home(pos, i, lo, cell, ncell)
+        return cx, cy, cz, True
+    cx, cy, cz = _home(xref, i, lo, cell, ncell)
+    c = cx + ncell[0] * (cy + ncell[1] * cz)
+    fresh = ws[2 * NROW] != c
+    ws[2 * NROW] = c
+    return cx, cy, cz, fresh
+
+
+@njit(inline="always")
+def _xwindow(row, j0, j1, xi_ref, wx, xref, ws, fresh):
+    """Candidates [a, b) of the run [j0, j1) of neighbour row `row`, x not periodic: the window
+    |xref_j - xref_i| < wx, wx = H + 2 (max displacement since the last sort), which holds every neighbour
+    (a row of cells is sorted by xref; the pair passes' _window, sph/passes/pairs.py). Walked forward from
+    the previous particle of the same cell (ws[row], ws[NROW + row]), whose xref is not larger."""
+    a = j0 if fresh else ws[row]
+    b = j0 if fresh else ws[NROW + row]
+    while a < j1 and xref[0, a] <= xi_ref - wx:
+        a += 1
+    b = max(a, b)
+    while b < j1 and xref[0, b] < xi_ref + wx:
+        b += 1
+    ws[row] = a
+    ws[NROW + row] = b
+    return a, b
+
+
+@njit(inline="always")
+def _hits(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx):
+    """Neighbours j of particle i with |r_ij| < H into buf, in increasing j (cell order); returns their
+    number. which: ALL (j = i too), OTHERS (j != i) or FLUID_J (fluid j). The candidates: the 3^d cells of
+    _gather_cell, each row cut to its x window (_xwindow; ws: a block's windows; in 3D the window keeps
+    ~2/3 of a row's candidates). Branch-free: every candidate is stored, and the count advances only for a
+    neighbour (a data-dependent branch per candidate costs more than the store)."""
     xi = pos[0, i]
     yi = pos[1, i]
     zi = pos[2, i] if DIM == 3 else 0.0
+    cx, cy, cz, fresh = _gather_cell(pos, xref, i, ws, lo, cell, ncell)
     nh = 0
     for row in range(NROW):
         for sx in range(NSX):
             k0, k1 = _run(row, sx, cx, cy, cz, ncell)
-            for j in range(start[k0], start[k1]):
+            j0 = start[k0]
+            j1 = start[k1]
+            if not PX:
+                j0, j1 = _xwindow(row, j0, j1, xref[0, i], wx, xref, ws, fresh)
+            for j in range(j0, j1):
                 dx = min_image(xi - pos[0, j], L[0], PX)
                 dy = min_image(yi - pos[1, j], L[1], PY)
                 dz = 0.0

@@ -13,7 +13,7 @@ STATE = "pos, vel, vel_prev, rho, rho_prev, mass, tag, fl, ids"
 WORK = ("p", "acc", "drho", "prr", "irho", "wsurf", "grho", "cvis", "nhat", "nmag", "shift", "accb")
 CELLS = "start, fstart, strips, pos_ref, cid, order, fill"
 GRID = "glo, gcell, gncell, glength, gperiodic"
-_LISTS = "start, glo, gcell, gncell"  # the cells as the gather passes take them
+_LISTS = "start, glo, gcell, gncell, pos_ref, wx"  # the cells as the gather passes take them
 # (the pass that must be in the scene, or "!pass" that must not, or None; the stage of sph.bench's
 # profile; the statements)
 CALLS = (
@@ -21,7 +21,7 @@ CALLS = (
      [f"density_summation(pos, mass, fl, rho, p, prr, irho, {_LISTS}, cap, prm)"]),
     # without summation the EOS and the initial rates share one parallel region (sph/passes/particles.py)
     ("!density_summation", "density_eos", ["eos_and_rates(rho, fl, p, prr, irho, prm, acc, drho)"]),
-    (None, "walls", ["wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, glo, gcell, gncell, prm)"]),
+    (None, "walls", ["wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, glo, gcell, gncell, pos_ref, wx, prm)"]),
     ("colour_pairs", "normals",
      ["nhat[:] = 0.0", "shift[:] = 0.0",
       "colour_pairs(pos, mass, irho, fl, start, gncell, strips, prm, wx, nhat, shift)",

@@ -9,7 +9,7 @@ _frun, _window) and the candidates j of each run, with r_ij, |r_ij|, q = |r_ij|/
 
 GATHER, the per-particle passes (density_summation.py, surface_forces.py, density_gradient.py,
 viscosity_moment.py): NCHUNK
-blocks of particles in parallel, each with its own neighbour buffer (sph/passes/cells.py: _hits).
+blocks of particles in parallel, each with its own neighbour buffer and x windows (sph/passes/cells.py: _hits).
 
 Markers in the text: a line `# @name` takes the piece `name` of the pass; `# @candidates RUN: piece` takes
 the candidate loop over the runs RUN (RUNS: "window", the x windows of the pair passes, with r, q and
@@ -63,6 +63,7 @@ def NAME(ARGS):
     n = rho.shape[0]
     for t in prange(min(NCHUNK, n)):
         buf = np.empty(cap, dtype=np.int64)
+        ws = np.full(2 * NROW + 1, -1, dtype=np.int64)  # _hits' x windows
         i0, i1 = _block(t, n)
         for i in range(i0, i1):
             # @i

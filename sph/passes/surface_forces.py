@@ -5,14 +5,15 @@ expanded by the gather loop of sph/passes/loops.py into each scene's step.
 DOC = '''
 Surface tension of the scene's model (sph/terms/surface_tension.py), added to acc of fluid particles; needs
 colour_pairs and colour_finish first. Not pair-symmetric (curvature fits are per particle): a gather per
-particle. csf_lsq_balanced acts on every fluid particle with two surface neighbours (the whole surface
-band), in the tangent basis of the smoothed normal of its surface neighbours, and adds sigma kappa_i g_i,
-g_i = sum_j m_j (1/rho_i^2 + 1/rho_j^2) grad W_ij (fluid and wall j): the pressure gradient's operator.
+particle. csf_lsq_balanced acts on every fluid particle with 2 (2D) or 4 (3D) surface neighbours, the
+fewest its curvature fit takes (the whole surface band), in the tangent basis of the smoothed normal of
+its surface neighbours, and adds sigma kappa_i g_i, g_i = sum_j m_j (1/rho_i^2 + 1/rho_j^2) grad W_ij
+(fluid and wall j): the pressure gradient's operator.
 '''
 
 PIECES = {
     "loop": "gather",
-    "args": "pos, rho, irho, mass, fl, nhat, nmag, wsurf, start, lo, cell, ncell, cap, prm, acc",
+    "args": "pos, rho, irho, mass, fl, nhat, nmag, wsurf, start, lo, cell, ncell, xref, wx, cap, prm, acc",
     "doc": DOC,
     "setup": '''
 h = prm[I_h]
@@ -25,7 +26,7 @@ clw = SW / H ** (DIM + 2)
 w_i = wsurf[i]
 if fl[i] == 0.0 or (w_i <= 0.0 and ST != CSF_LSQ_BALANCED):
     continue
-nh = _hits(pos, fl, i, OTHERS, buf, start, lo, cell, ncell, L, H2)
+nh = _hits(pos, xref, fl, i, OTHERS, buf, ws, start, lo, cell, ncell, L, H2, wx)
 nxi = nhat[0, i]
 nyi = nhat[1, i]
 nzi = nhat[2, i] if DIM == 3 else 0.0
@@ -35,10 +36,12 @@ if ST == CSF_LSQ_BALANCED:
     nxi *= w_i
     nyi *= w_i
     nzi *= w_i
+    nsn = 0
     for k in range(nh):
         j = buf[k]
         w_j = wsurf[j]
         if w_j > 0.0:
+            nsn += 1
             dx, dy, dz, r2 = _sep(pos, i, j, L)
             fq = w_j * W_F(math.sqrt(r2) / H)
             nxi += fq * nhat[0, j]
@@ -46,8 +49,8 @@ if ST == CSF_LSQ_BALANCED:
             if DIM == 3:
                 nzi += fq * nhat[2, j]
     nn = math.sqrt(nxi * nxi + nyi * nyi + nzi * nzi)
-    if nn == 0.0:
-        continue
+    if nn == 0.0 or nsn < (4 if DIM == 3 else 2):
+        continue  # no curvature fit (csf_lsq_curvature_2d / _3d: kappa = 0 below 2 / 4 surface neighbours)
     nxi /= nn
     nyi /= nn
     nzi /= nn
