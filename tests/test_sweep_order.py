@@ -1,6 +1,7 @@
 """The sweep's run order (validation.sweep.CompileOrder): a step module that is not compiled yet is compiled
 by one run while the others of that module wait; compiled modules and OpenFOAM runs never wait; the run
 with the most work behind it starts first; and the plans' runs share modules (sph.scheme.step_key)."""
+import os
 from types import SimpleNamespace
 
 from validation.jobs import QUICK, plan_jobs
@@ -63,3 +64,20 @@ def test_quick_plan_shares_compiles():
         if not j.settings:
             by_case.setdefault(j.case, set()).add(keys[i])
     assert by_case["poiseuille_2d"] and len(by_case["poiseuille_2d"]) == 1
+
+
+def write_marker(path, threads=None):
+    """A sweep's tail job for the test below: appends the threads it was given."""
+    with open(path, "a") as f:
+        f.write(f"{threads}\n")
+
+
+def test_tail_job_runs_once_on_a_free_worker(tmp_path):
+    """run_local's tail (the stability maps of `sph validate`) runs exactly once, with the runs' threads,
+    on a pool of workers and in the one-process loop."""
+    from validation.sweep import run_local
+
+    for n_jobs in (1, 2):
+        marker = tmp_path / f"tail_{n_jobs}.txt"
+        assert run_local([], n_jobs, (write_marker, (str(marker),))) == []
+        assert marker.read_text().split() == [str(max(1, (os.cpu_count() or 1) // n_jobs))]

@@ -178,22 +178,20 @@ def main_validate(argv=None):
     print(f"sph validate: {len(jobs)} runs ({'quick' if args.quick else 'full'}), expected about "
           f"{est / 60:.0f} min on {where} if nothing is cached", file=sys.stderr)
     t0 = time.perf_counter()
+    maps = None if args.no_stability else Path(args.table).parent / "stability"
     if args.scheduler:
         from .distributed import run_on_cluster
 
         rows = run_on_cluster(jobs, args.scheduler, out_root=args.out_root)
+        if maps is not None:
+            stability_maps(maps, args.quick)
     else:
-        rows = run_local(jobs, args.jobs)
+        rows = run_local(jobs, args.jobs, (stability_maps, (maps, args.quick)) if maps else None)
     rows = apply_sweep_metrics(rows, sweep_metrics(rows))
     n_new = append_rows(rows, args.table)
     print(f"sph validate: {len(rows)} runs in {time.perf_counter() - t0:.0f} s, {n_new} new rows in {args.table}",
           file=sys.stderr)
     failed = summarise(rows)
-    if not args.no_stability:
-        from .stability import make_maps
-
-        print("sph validate: stability maps (cases/hard)", file=sys.stderr)
-        make_maps(Path(args.table).parent / "stability", quick=args.quick)
     from reports.build import build_report
 
     build_report(args.table, args.report)
@@ -258,7 +256,24 @@ class CompileOrder:
             self.ready += self.waiting.pop(k)
 
 
-def run_local(jobs, n_jobs):
+def stability_maps(out_root, quick, threads=None):
+    """The stability maps of cases/hard (validation.stability) into out_root, on `threads` threads."""
+    from .stability import make_maps
+
+    if threads is not None:
+        import numba
+
+        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    t = time.perf_counter()
+    print("sph validate: stability maps (cases/hard)", file=sys.stderr)
+    make_maps(out_root, quick=quick)
+    print(f"sph validate: stability maps done ({time.perf_counter() - t:.1f} s)", file=sys.stderr)
+
+
+def run_local(jobs, n_jobs, tail=None):
+    """Rows of `jobs` run on n_jobs local processes. tail: (function, args) run once besides them, on a
+    worker that finds no run ready (the stability maps: they then fill the time a worker would wait for
+    the last runs, instead of running after them), called with threads= the runs' threads."""
     threads = max(1, (os.cpu_count() or 1) // n_jobs)
     rows = []
     t0 = time.perf_counter()
@@ -266,6 +281,8 @@ def run_local(jobs, n_jobs):
         for k, j in enumerate(jobs):
             rows.append(execute(j, threads=threads))
             _progress(k + 1, len(jobs), j, rows[-1], t0)
+        if tail is not None:
+            tail[0](*tail[1], threads=threads)
         return rows
     from sph import scheme
 
@@ -273,11 +290,16 @@ def run_local(jobs, n_jobs):
     # spawn: the GNU OpenMP runtime of the solver's threads is not fork-safe
     with ProcessPoolExecutor(max_workers=n_jobs, mp_context=multiprocessing.get_context("spawn")) as ex:
         futs = {}
+        pending = [tail] if tail is not None else []
 
         def fill():
             while len(futs) < n_jobs:
                 i = order.next()
                 if i is None:
+                    if pending:
+                        fn, args = pending.pop()
+                        futs[ex.submit(fn, *args, threads=threads)] = None
+                        continue
                     return
                 futs[ex.submit(execute, jobs[i], None, threads)] = i
 
@@ -285,9 +307,12 @@ def run_local(jobs, n_jobs):
         while futs:
             f = next(as_completed(futs))
             i = futs.pop(f)
-            rows.append(f.result())
-            order.done(i)
-            _progress(len(rows), len(jobs), jobs[i], rows[-1], t0)
+            if i is None:
+                f.result()  # the tail: raises what it raised
+            else:
+                rows.append(f.result())
+                order.done(i)
+                _progress(len(rows), len(jobs), jobs[i], rows[-1], t0)
             fill()
     return rows
 
