@@ -55,11 +55,12 @@ def max_displacement(pos, pos_ref, fl, length, periodic):
 
 @njit(cache=True)
 def sort_in_place(state, spare, keys, fresh, glo, gcell, gncell, glength, gperiodic, cid, order, start, fstart,
-                  fill, strips_out, pos_ref, periodic_slow):
+                  fill, strips_out, pos_ref, fidx, periodic_slow):
     """Reorder the state (a tuple of the arrays named in PERMUTED) by cell, in place: stable counting sort,
     then by x within each cell, of `keys` (the positions, or with fresh False a restored checkpoint's
     reference positions); permuted into `spare` and copied back, so the arrays keep their identity (the
-    compiled time loop holds them). Fills start, fstart, strips_out, pos_ref (the sorted keys); returns
+    compiled time loop holds them). Fills start, fstart, strips_out, pos_ref (the sorted keys), fidx (the
+    fluid particles in order: those of cells [k0, k1) are fidx[fstart[k0]:fstart[k1]]); returns
     (the largest number of particles in a cell, the displacement since pos_ref: 0 when fresh)."""
     pos, fl = state[POS], state[FL]
     nb.cell_ids_into(keys, glo, gcell, gncell, cid)
@@ -70,6 +71,11 @@ def sort_in_place(state, spare, keys, fresh, glo, gcell, gncell, glength, gperio
     _copy_back(*state, *spare)
     strips_out[:] = nb.strips(start, gncell, pos.shape[0], periodic_slow, nb.N_STRIPS)
     pos_ref[:] = ref
+    m = 0
+    for i in range(fl.shape[0]):
+        if fl[i] > 0.0:
+            fidx[m] = i
+            m += 1
     disp = 0.0 if fresh else max_displacement(pos, pos_ref, fl, glength, gperiodic)
     return most, disp
 
@@ -128,15 +134,16 @@ class Cells:
         b = {"spare": tuple(np.empty_like(a) for a in state), "cid": np.empty(n, dtype=np.int64),
              "order": np.empty(n, dtype=np.int64), "start": np.zeros(nc + 1, dtype=np.int64),
              "fstart": np.zeros(nc + 1, dtype=np.int64), "fill": np.zeros(nc + 1, dtype=np.int64),
-             "strips": np.zeros(ns, dtype=np.int64), "pos_ref": np.empty_like(state[POS])}
+             "strips": np.zeros(ns, dtype=np.int64), "pos_ref": np.empty_like(state[POS]),
+             "fidx": np.zeros(n, dtype=np.int64)}
         self._buf = b
         return b
 
     def arrays(self, state):
-        """(spare, cid, order, start, fstart, fill, strips, pos_ref): what sort_in_place fills, for the
+        """(spare, cid, order, start, fstart, fill, strips, pos_ref, fidx): what sort_in_place fills, for the
         compiled time loop."""
         b = self._buffers(state)
-        return tuple(b[k] for k in ("spare", "cid", "order", "start", "fstart", "fill", "strips", "pos_ref"))
+        return tuple(b[k] for k in ("spare", "cid", "order", "start", "fstart", "fill", "strips", "pos_ref", "fidx"))
 
     def sort(self, state, keys=None):
         """Reorder the state (the arrays named in PERMUTED) by cell, in place (sort_in_place), and return
@@ -146,11 +153,11 @@ class Cells:
         positions, which rebuilds the cells of the interrupted run without reordering."""
         G = self.grid
         state = tuple(state)
-        spare, cid, order, start, fstart, fill, strips, pos_ref = self.arrays(state)
+        spare, cid, order, start, fstart, fill, strips, pos_ref, fidx = self.arrays(state)
         fresh = keys is None
         keys = state[POS] if fresh else np.ascontiguousarray(keys)
         most, self.disp = sort_in_place(state, spare, keys, fresh, G.lo, G.cell, G.ncell, G.length, G.periodic,
-                                        cid, order, start, fstart, fill, strips, pos_ref,
+                                        cid, order, start, fstart, fill, strips, pos_ref, fidx,
                                         bool(G.periodic[self.dim - 1]))
         self.cap = max(1, (27 if self.dim == 3 else 9) * most)
         self.start, self.fstart, self.strips, self.pos_ref = start, fstart, strips, pos_ref

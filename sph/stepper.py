@@ -83,9 +83,9 @@ class Stepper:
         sim, c = self.sim, self.sim.cells
         P, G = sim.P, c.grid
         S = tuple(getattr(P, k) if hasattr(P, k) else getattr(sim, k) for k in PERMUTED)
-        spare, cid, order, start, fstart, fill, strips, pos_ref = c.arrays(S)
+        spare, cid, order, start, fstart, fill, strips, pos_ref, fidx = c.arrays(S)
         W = tuple(getattr(P, k) if k == "p" else getattr(sim, k) for k in WORK)
-        C = (c.start, c.fstart, c.strips, c.pos_ref, cid, order, fill)
+        C = (c.start, c.fstart, c.strips, c.pos_ref, cid, order, fill, fidx)
         Gt = (G.lo, G.cell, G.ncell, G.length, G.periodic)
         box = (sim.lo, sim.length, sim.periodic, sim.lo_escape, sim.hi_escape)
         return S, spare, W, C, Gt, box

@@ -134,7 +134,8 @@ class CudaSimulation:
                          "count": cuda.device_array(nc, np.int64), "scan": cuda.device_array(nc, np.int64),
                          "fcount": cuda.device_array(nc, np.int64), "fstart": cuda.device_array(nc + 1, np.int64),
                          "nofill": cuda.device_array(0, np.int64),
-                         "start": cuda.device_array(nc + 1, np.int64), "fill": cuda.device_array(nc, np.int64)}
+                         "start": cuda.device_array(nc + 1, np.int64), "fill": cuda.device_array(nc, np.int64),
+                         "all": up(np.arange(n, dtype=np.int64))}  # the wall pass's list: every particle
         self._red = (cuda.device_array((self._nred, st.NR)), cuda.device_array((self._nred, st.NI), np.int64),
                      cuda.device_array(st.NR), cuda.device_array(st.NI, np.int64))
         self._stale = False
@@ -211,7 +212,7 @@ class CudaSimulation:
         else:  # the EOS and the initial rates in one kernel, as the CPU step (sph/passes/evaluate.py)
             k(m.eos_and_rates)(rho, fl, p, prr, irho, prm, D["acc"], D["drho"])
         k(m.wall_extrapolation)(pos, vel, rho, p, prr, irho, fl, cells[0], self._sortbuf["fstart"], *self._cells,
-                                pos, math.inf, prm)
+                                pos, math.inf, cells[0], self._sortbuf["all"], prm)
         if "colour_pairs" in run:
             k(m.colour_pairs)(pos, mass, irho, fl, *cells, prm, D["nhat"], D["shift"])
             k(m.colour_finish)(fl, prm, D["nhat"], D["nmag"], D["wsurf"], D["shift"])

@@ -83,16 +83,19 @@ def _hits(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx):
 
 
 @cuda.jit(cache=CACHE)
-def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell, ncell, xref, wx, prm):
+def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell, ncell, xref, wx, lstart, lidx,
+                       prm):
     """sph/passes/walls.py's pass with one thread per wall particle (the CPU's walks blocks of particles).
     Its x windows start afresh for every particle; the caller passes wx = inf (the device's cells are not
-    sorted by x within a cell), so they hold the whole runs."""
+    sorted by x within a cell), so they hold the whole runs, and as the list all particles (lstart = start,
+    lidx = 0..n-1)."""
     ws = cuda.local.array(2 * NROW + 1, np.int64)
     n = rho.shape[0]
     for w in range(cuda.grid(1), n, cuda.gridsize(1)):
         if fl[w] == 0.0:
             ws[2 * NROW] = -1
-            _wall_particle(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell, ncell, xref, wx, prm, w, ws)
+            _wall_particle(pos, vel, rho, p, prr, irho, fl, fstart, lo, cell, ncell, xref, wx, lstart, lidx, prm, w,
+                           ws)
 
 
 @cuda.jit(cache=CACHE)

@@ -87,18 +87,26 @@ def _gather_cell(pos, xref, i, ws, lo, cell, ncell):
 
 
 @njit(inline="always")
-def _xwindow(row, j0, j1, xi_ref, wx, xref, ws, fresh):
+def _xwindow(row, j0, j1, xi_ref, wx, xref, lidx, ws, fresh):
     """Candidates [a, b) of the run [j0, j1) of neighbour row `row`, x not periodic: the window
     |xref_j - xref_i| < wx, wx = H + 2 (max displacement since the last sort), which holds every neighbour
     (a row of cells is sorted by xref; the pair passes' _window, sph/passes/pairs.py). Walked forward from
-    the previous particle of the same cell (ws[row], ws[NROW + row]), whose xref is not larger."""
+    the previous particle of the same cell (ws[row], ws[NROW + row]), whose xref is not larger. lidx: None
+    (the run's particles are j0..j1-1) or the list whose entries j0..j1-1 are the run's particles (in order)."""
     a = j0 if fresh else ws[row]
     b = j0 if fresh else ws[NROW + row]
-    while a < j1 and xref[0, a] <= xi_ref - wx:
-        a += 1
-    b = max(a, b)
-    while b < j1 and xref[0, b] < xi_ref + wx:
-        b += 1
+    if lidx is None:
+        while a < j1 and xref[0, a] <= xi_ref - wx:
+            a += 1
+        b = max(a, b)
+        while b < j1 and xref[0, b] < xi_ref + wx:
+            b += 1
+    else:
+        while a < j1 and xref[0, lidx[a]] <= xi_ref - wx:
+            a += 1
+        b = max(a, b)
+        while b < j1 and xref[0, lidx[b]] < xi_ref + wx:
+            b += 1
     ws[row] = a
     ws[NROW + row] = b
     return a, b
@@ -122,7 +130,7 @@ def _hits(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx):
             j0 = start[k0]
             j1 = start[k1]
             if not PX:
-                j0, j1 = _xwindow(row, j0, j1, xref[0, i], wx, xref, ws, fresh)
+                j0, j1 = _xwindow(row, j0, j1, xref[0, i], wx, xref, None, ws, fresh)
             for j in range(j0, j1):
                 dx = min_image(xi - pos[0, j], L[0], PX)
                 dy = min_image(yi - pos[1, j], L[1], PY)

@@ -5,13 +5,13 @@ Python with a clock after each stage (sph.bench's stage profile). Only the passe
 (sph.models.passes) are in the text.
 
 Arguments of both: S, the particle state (sph.cells.PERMUTED order); W, the outputs and scratch of the
-passes (WORK); C, the cells (sph.cells.Cells.arrays: start, fstart, strips, pos_ref, cid, order, fill);
+passes (WORK); C, the cells (sph.cells.Cells.arrays: start, fstart, strips, pos_ref, cid, order, fill, fidx);
 G, the grid (lo, cell, ncell, length, periodic); prm (sph.models.params); wx, the half-width of the
 pair passes' x windows (sph.cells.Cells.x_window); cap, the bound on a particle's neighbours.
 """
 STATE = "pos, vel, vel_prev, rho, rho_prev, mass, tag, fl, ids"
 WORK = ("p", "acc", "drho", "prr", "irho", "wsurf", "grho", "cvis", "nhat", "nmag", "shift", "accb")
-CELLS = "start, fstart, strips, pos_ref, cid, order, fill"
+CELLS = "start, fstart, strips, pos_ref, cid, order, fill, fidx"
 GRID = "glo, gcell, gncell, glength, gperiodic"
 _LISTS = "start, glo, gcell, gncell, pos_ref, wx"  # the cells as the gather passes take them
 # (the pass that must be in the scene, or "!pass" that must not, or None; the stage of sph.bench's
@@ -21,7 +21,7 @@ CALLS = (
      [f"density_summation(pos, mass, fl, rho, p, prr, irho, {_LISTS}, cap, prm)"]),
     # without summation the EOS and the initial rates share one parallel region (sph/passes/particles.py)
     ("!density_summation", "density_eos", ["eos_and_rates(rho, fl, p, prr, irho, prm, acc, drho)"]),
-    (None, "walls", ["wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, glo, gcell, gncell, pos_ref, wx, prm)"]),
+    (None, "walls", ["wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, glo, gcell, gncell, pos_ref, wx, fstart, fidx, prm)"]),
     ("colour_pairs", "normals",
      ["nhat[:] = 0.0", "shift[:] = 0.0",
       "colour_pairs(pos, mass, irho, fl, start, gncell, strips, prm, wx, nhat, shift)",

@@ -59,14 +59,16 @@ def moving_obstacle(pos, w, prm):
 
 
 @njit(cache=True, parallel=True)
-def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell, ncell, xref, wx, prm):
+def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell, ncell, xref, wx, lstart, lidx, prm):
     """Adami et al. 2012 wall pressure, density and ghost velocity (sph/terms/walls.py), for wall particles
     (with p / rho^2 and 1 / rho); beyond a moving face (MOVING_WALLS) the no-slip ghost velocity is
     2 v_w - vtilde with the face's v_w, in a moving obstacle (MOVING_OBSTACLES) with its V + Omega x (x_s - c),
     x_s the point of its surface nearest x_w (a sphere: c + R (x_w - c)/|x_w - c|; a box moves uniformly), the
     point about which the ghost mirrors the fluid (Omega x (x_w - c) would lag the wall by 2 Omega depth). A
     wall particle with no fluid particle in its 3^d cells (fstart: fluid prefix count per cell) takes the
-    no-neighbour values directly. The candidates of the others: their 3^d cells cut to x windows, walked
+    no-neighbour values directly. The candidates of the others: the particles lidx[lstart[k0]:lstart[k1]] of
+    each row [k0, k1) of their 3^d cells (the step: the fluid particles, fidx and fstart of the sort, which
+    keep the cell order and the x order within a row; sph.cuda: all particles), cut to x windows walked
     along each block of particles as the gather passes do (sph/passes/cells.py: _gather_cell, _xwindow)."""
     n = rho.shape[0]
     for t in prange(min(NCHUNK, n)):
@@ -74,12 +76,12 @@ def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell,
         i0, i1 = _block(t, n)
         for w in range(i0, i1):
             if fl[w] == 0.0:
-                _wall_particle(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell, ncell, xref, wx, prm, w,
-                               ws)
+                _wall_particle(pos, vel, rho, p, prr, irho, fl, fstart, lo, cell, ncell, xref, wx, lstart, lidx,
+                               prm, w, ws)
 
 
 @njit(inline="always")
-def _wall_particle(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell, ncell, xref, wx, prm, w, ws):
+def _wall_particle(pos, vel, rho, p, prr, irho, fl, fstart, lo, cell, ncell, xref, wx, lstart, lidx, prm, w, ws):
     """wall_extrapolation for wall particle w."""
     H = prm[I_H]
     H2 = H * H
@@ -105,11 +107,12 @@ def _wall_particle(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell, nce
         for row in range(NROW):
             for sx in range(NSX):
                 k0, k1 = _run(row, sx, cx, cy, cz, ncell)
-                j0 = start[k0]
-                j1 = start[k1]
+                m0 = lstart[k0]
+                m1 = lstart[k1]
                 if not PX:
-                    j0, j1 = _xwindow(row, j0, j1, xref[0, w], wx, xref, ws, fresh)
-                for j in range(j0, j1):
+                    m0, m1 = _xwindow(row, m0, m1, xref[0, w], wx, xref, lidx, ws, fresh)
+                for m in range(m0, m1):
+                    j = lidx[m]
                     if fl[j] == 0.0:
                         continue
                     dx, dy, dz, r2 = _sep(pos, w, j, L)
