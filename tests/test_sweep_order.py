@@ -79,5 +79,5 @@ def test_tail_job_runs_once_on_a_free_worker(tmp_path):
 
     for n_jobs in (1, 2):
         marker = tmp_path / f"tail_{n_jobs}.txt"
-        assert run_local([], n_jobs, (write_marker, (str(marker),))) == []
+        assert run_local([], n_jobs, (write_marker, (str(marker),), 1.0)) == []
         assert marker.read_text().split() == [str(max(1, (os.cpu_count() or 1) // n_jobs))]

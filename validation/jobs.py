@@ -51,8 +51,8 @@ class Plan:
 def _estimate(case, solver, res):
     base = {"dam_break_2d": (20, 7), "droplet_2d": (15, 7), "droplet_low_nu_2d": (15, 7), "droplet_mode3_2d": (15, 13),
             "droplet_rest_2d": (15, 4), "droplet_square_2d": (15, 12),
-            "dam_break_impact_2d": (20, 25), "taylor_green_2d": (50, 40), "droplet_3d": (10, 120),
-            "poiseuille_2d": (20, 3), "dam_break_3d": (12, 120), "couette_2d": (20, 12),
+            "dam_break_impact_2d": (20, 25), "taylor_green_2d": (50, 40), "droplet_3d": (10, 75),
+            "poiseuille_2d": (20, 3), "dam_break_3d": (12, 20), "couette_2d": (20, 12),
             "cavity_2d": (25, 30), "cavity_re1000_2d": (50, 600), "taylor_couette_2d": (20, 8),
             "dam_break_2d_long": (160, 3600)}  # T = 8: ~76k steps of 65,618 particles (51,200 fluid), 0.044 s/step
     # on one thread of this machine when quiet (0.095 s/step at load 12): 55 min, up to 2 h on a busy machine

@@ -25,6 +25,10 @@ from .metrics import observed_order, rms
 from .runner import REPO
 
 TABLE = REPO / "results" / "results.parquet"
+# seconds of the stability maps (validation.stability, warm cache, one thread), full / quick: where they go
+# in the sweep's longest-first order (run_local's tail). Quick: 11.5 s measured (session 9); full: not
+# measured, the quick figure scaled by its 2.4x the runs, 2x the resolution and 2x the time (~16x a run)
+MAPS_EST_S = {False: 400.0, True: 12.0}
 
 
 def sweep_metrics(rows):
@@ -186,7 +190,8 @@ def main_validate(argv=None):
         if maps is not None:
             stability_maps(maps, args.quick)
     else:
-        rows = run_local(jobs, args.jobs, (stability_maps, (maps, args.quick)) if maps else None)
+        tail = (stability_maps, (maps, args.quick), MAPS_EST_S[args.quick]) if maps else None
+        rows = run_local(jobs, args.jobs, tail)
     rows = apply_sweep_metrics(rows, sweep_metrics(rows))
     n_new = append_rows(rows, args.table)
     print(f"sph validate: {len(rows)} runs in {time.perf_counter() - t0:.0f} s, {n_new} new rows in {args.table}",
@@ -241,6 +246,10 @@ class CompileOrder:
             ready.append(lead)
         self.ready = ready
 
+    def next_work(self):
+        """The work behind the run next() would start (seconds), or None when none may start."""
+        return max((self.work[i] for i in self.ready), default=None)
+
     def next(self):
         """The index of the next run to start, or None while every remaining one waits (or none is left)."""
         if not self.ready:
@@ -271,9 +280,10 @@ def stability_maps(out_root, quick, threads=None):
 
 
 def run_local(jobs, n_jobs, tail=None):
-    """Rows of `jobs` run on n_jobs local processes. tail: (function, args) run once besides them, on a
-    worker that finds no run ready (the stability maps: they then fill the time a worker would wait for
-    the last runs, instead of running after them), called with threads= the runs' threads."""
+    """Rows of `jobs` run on n_jobs local processes. tail: (function, args, seconds) run once besides them
+    (the stability maps), called with threads= the runs' threads, on the first free worker whose next run
+    has less work behind it than the tail's seconds (or none ready): in the longest-first order of the
+    runs, so it does not run alone after them."""
     threads = max(1, (os.cpu_count() or 1) // n_jobs)
     rows = []
     t0 = time.perf_counter()
@@ -294,12 +304,13 @@ def run_local(jobs, n_jobs, tail=None):
 
         def fill():
             while len(futs) < n_jobs:
+                work = order.next_work()
+                if pending and (work is None or work < pending[0][2]):
+                    fn, args, _ = pending.pop()
+                    futs[ex.submit(fn, *args, threads=threads)] = None
+                    continue
                 i = order.next()
                 if i is None:
-                    if pending:
-                        fn, args = pending.pop()
-                        futs[ex.submit(fn, *args, threads=threads)] = None
-                        continue
                     return
                 futs[ex.submit(execute, jobs[i], None, threads)] = i
 
