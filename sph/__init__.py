@@ -1,7 +1,39 @@
 """sph-validate's SPH solver (README.md). Importing it sets the threading defaults of its Numba loops."""
+import ctypes
 import os
+import sys
 
-# GNU OpenMP with a short spin: a thread that finishes a parallel region waits actively for 1000 spins
+
+def _load_tbb():
+    """Load oneTBB (the `tbb` dependency) by its path: pip installs libtbb.so.12 into <prefix>/lib, which the
+    loader of a venv's Python does not search, and Numba's TBB layer opens the library by name (an already
+    loaded one is found). True when it is loaded."""
+    if not sys.platform.startswith("linux"):
+        return False
+    for d in dict.fromkeys((sys.prefix, sys.base_prefix)):
+        path = os.path.join(d, "lib", "libtbb.so.12")
+        if os.path.exists(path):
+            try:
+                ctypes.CDLL(path, mode=ctypes.RTLD_GLOBAL)
+                return True
+            except OSError:
+                return False
+    return False
+
+
+# The threading layer: GNU OpenMP unless NUMBA_THREADING_LAYER says otherwise; for "tbb" (pip install '.[tbb]')
+# the library is loaded here. Measured (session 9, the bench tank on 2 threads, 3 runs alone and 2 runs beside a
+# second such process, /work/out-lead/s9/layer.log): at 1.7k particles TBB takes 0.20-0.37 ms per step alone and
+# 0.17-0.19 ms beside the other process, GNU OpenMP with the spin below 0.36-0.60 and 0.42-0.56 ms; at 12k
+# 0.98-1.07 / 1.26-1.47 ms against 1.44-1.58 / 1.62-1.69 ms (TBB's idle workers neither spin on a shared core nor
+# cost a wake-up per region). It is not the default: with TBB, tests/test_time_loop.py's tank3d (compiled loop vs
+# Python stages, to the bit) failed twice in `pytest -n 2` with an empty cache beside test_checkpoint.py and
+# test_threads.py, and passed alone, from a warm cache, and in every other combination tried; not explained yet.
+os.environ.setdefault("NUMBA_THREADING_LAYER", "omp")
+if os.environ["NUMBA_THREADING_LAYER"] in ("tbb", "default", "safe", "threadsafe"):
+    _load_tbb()
+
+# With GNU OpenMP: a short spin: a thread that finishes a parallel region waits actively for 1000 spins
 # (~50 us) before it sleeps. A step launches ~8 parallel regions back to back; on this kind of 2-core VM
 # waking a sleeping thread takes ~70 us (OMP_WAIT_POLICY=passive) and the workqueue layer ~150 us per
 # launch, ~1 ms per step of a 9 ms step, while an unbounded spin (libgomp's default 300000 spins,
@@ -13,5 +45,4 @@ import os
 # ms at 34k; the a/dx 160 flow 5.9 -> 8.4 M fluid particle-steps/s), but with one other 2-thread process on the
 # cores it makes them 12-20x slower (0.56 -> 11 ms at 1.7k, 1.7 -> 12 ms at 12k): so 1000 stays the default, and
 # 30000 is for a machine a run has to itself (README, "Speed").
-os.environ.setdefault("NUMBA_THREADING_LAYER", "omp")
 os.environ.setdefault("GOMP_SPINCOUNT", "1000")
