@@ -74,10 +74,16 @@ def write_marker(path, threads=None):
 
 def test_tail_job_runs_once_on_a_free_worker(tmp_path):
     """run_local's tail (the stability maps of `sph validate`) runs exactly once, with the runs' threads,
-    on a pool of workers and in the one-process loop."""
-    from validation.sweep import run_local
+    on a pool of workers and in the one-process loop; an exception it raises is kept in tail.error, not
+    raised over the runs' rows."""
+    from validation.sweep import Tail, run_local
 
     for n_jobs in (1, 2):
         marker = tmp_path / f"tail_{n_jobs}.txt"
-        assert run_local([], n_jobs, (write_marker, (str(marker),), 1.0)) == []
+        tail = Tail(write_marker, (str(marker),), 1.0)
+        assert run_local([], n_jobs, tail) == []
         assert marker.read_text().split() == [str(max(1, (os.cpu_count() or 1) // n_jobs))]
+        assert tail.error is None
+        bad = Tail(write_marker, (str(tmp_path / "no" / "such" / "dir.txt"),), 1.0)
+        assert run_local([], n_jobs, bad) == []
+        assert isinstance(bad.error, FileNotFoundError)

@@ -14,6 +14,7 @@ import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +29,7 @@ TABLE = REPO / "results" / "results.parquet"
 # seconds of the stability maps (validation.stability, warm cache, one thread), full / quick: where they go
 # in the sweep's longest-first order (run_local's tail). Quick: 11.5 s measured (session 9); full: not
 # measured, the quick figure scaled by its 2.4x the runs, 2x the resolution and 2x the time (~16x a run)
-MAPS_EST_S = {False: 400.0, True: 12.0}
+MAPS_EST_S = {False: 460.0, True: 12.0}
 
 
 def sweep_metrics(rows):
@@ -183,6 +184,7 @@ def main_validate(argv=None):
           f"{est / 60:.0f} min on {where} if nothing is cached", file=sys.stderr)
     t0 = time.perf_counter()
     maps = None if args.no_stability else Path(args.table).parent / "stability"
+    tail = None
     if args.scheduler:
         from .distributed import run_on_cluster
 
@@ -190,13 +192,16 @@ def main_validate(argv=None):
         if maps is not None:
             stability_maps(maps, args.quick)
     else:
-        tail = (stability_maps, (maps, args.quick), MAPS_EST_S[args.quick]) if maps else None
+        tail = Tail(stability_maps, (maps, args.quick), MAPS_EST_S[args.quick]) if maps else None
         rows = run_local(jobs, args.jobs, tail)
     rows = apply_sweep_metrics(rows, sweep_metrics(rows))
     n_new = append_rows(rows, args.table)
     print(f"sph validate: {len(rows)} runs in {time.perf_counter() - t0:.0f} s, {n_new} new rows in {args.table}",
           file=sys.stderr)
     failed = summarise(rows)
+    if tail is not None and tail.error is not None:
+        print(f"sph validate: stability maps FAILED: {tail.error!r}", file=sys.stderr)
+        failed.append("stability maps")
     from reports.build import build_report
 
     build_report(args.table, args.report)
@@ -279,11 +284,20 @@ def stability_maps(out_root, quick, threads=None):
     print(f"sph validate: stability maps done ({time.perf_counter() - t:.1f} s)", file=sys.stderr)
 
 
+@dataclass
+class Tail:
+    """A job run once beside a sweep's runs (the stability maps): fn(*args, threads=...), about est_s seconds;
+    run_local fills in its error (an exception it raised, which does not stop the runs) or None."""
+    fn: object
+    args: tuple
+    est_s: float
+    error: BaseException | None = None
+
+
 def run_local(jobs, n_jobs, tail=None):
-    """Rows of `jobs` run on n_jobs local processes. tail: (function, args, seconds) run once besides them
-    (the stability maps), called with threads= the runs' threads, on the first free worker whose next run
-    has less work behind it than the tail's seconds (or none ready): in the longest-first order of the
-    runs, so it does not run alone after them."""
+    """Rows of `jobs` run on n_jobs local processes. tail (a Tail) runs once besides them with threads= the
+    runs' threads, on the first free worker whose next run has less work behind it than the tail's est_s (or
+    none ready): in the longest-first order of the runs, so it does not run alone after them."""
     threads = max(1, (os.cpu_count() or 1) // n_jobs)
     rows = []
     t0 = time.perf_counter()
@@ -292,7 +306,10 @@ def run_local(jobs, n_jobs, tail=None):
             rows.append(execute(j, threads=threads))
             _progress(k + 1, len(jobs), j, rows[-1], t0)
         if tail is not None:
-            tail[0](*tail[1], threads=threads)
+            try:
+                tail.fn(*tail.args, threads=threads)
+            except Exception as exc:  # noqa: BLE001  reported with the gates, after the rows are kept
+                tail.error = exc
         return rows
     from sph import scheme
 
@@ -305,9 +322,9 @@ def run_local(jobs, n_jobs, tail=None):
         def fill():
             while len(futs) < n_jobs:
                 work = order.next_work()
-                if pending and (work is None or work < pending[0][2]):
-                    fn, args, _ = pending.pop()
-                    futs[ex.submit(fn, *args, threads=threads)] = None
+                if pending and (work is None or work < pending[0].est_s):
+                    t = pending.pop()
+                    futs[ex.submit(t.fn, *t.args, threads=threads)] = None
                     continue
                 i = order.next()
                 if i is None:
@@ -319,7 +336,7 @@ def run_local(jobs, n_jobs, tail=None):
             f = next(as_completed(futs))
             i = futs.pop(f)
             if i is None:
-                f.result()  # the tail: raises what it raised
+                tail.error = f.exception()
             else:
                 rows.append(f.result())
                 order.done(i)
