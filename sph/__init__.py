@@ -26,7 +26,8 @@ def _load_tbb():
 # second such process, /work/out-lead/s9/layer.log): at 1.7k particles TBB takes 0.20-0.37 ms per step alone and
 # 0.17-0.19 ms beside the other process, GNU OpenMP with the spin below 0.36-0.60 and 0.42-0.56 ms; at 12k
 # 0.98-1.07 / 1.26-1.47 ms against 1.44-1.58 / 1.62-1.69 ms (TBB's idle workers neither spin on a shared core nor
-# cost a wake-up per region). Not the default yet: it has not been through a whole `make test` and sweep. (A
+# cost a wake-up per region). Not the default yet: `NUMBA_THREADING_LAYER=tbb make test` passed from a fresh clone
+# (659 passed, 15 min 32 s), but no sweep has been compared under it. (A
 # failure met while trying it is not TBB's: tests/test_time_loop.py's tank3d, compiled loop vs Python stages to
 # the bit, fails with GNU OpenMP too, at 34c9b58 as well, in `pytest -n 2` from an empty cache beside
 # test_checkpoint.py, test_golden.py and test_threads.py; it passes alone and from a warm cache.)
