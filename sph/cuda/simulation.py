@@ -203,7 +203,8 @@ class CudaSimulation:
         """Sort, then density (summation) or EOS, walls, normals, forces: fills acc, drho (on the device)."""
         self.sort()
         m, D, k, run = self.mod, self.dev, self._k, self.passes
-        cells = (self._sortbuf["start"], *self._cells)  # gather passes: then xref, wx (unused here: sph.cuda.step_template._hits)
+        # the gather passes take xref, wx after the cells: unused here (sph.cuda.step_template._hits)
+        cells = (self._sortbuf["start"], *self._cells)
         prm = D["prm"]
         pos, vel, rho, p, prr, irho, mass, fl = (D[n] for n in ("pos", "vel", "rho", "p", "prr", "irho", "mass",
                                                                   "fl"))

@@ -21,7 +21,8 @@ CALLS = (
      [f"density_summation(pos, mass, fl, rho, p, prr, irho, {_LISTS}, cap, prm)"]),
     # without summation the EOS and the initial rates share one parallel region (sph/passes/particles.py)
     ("!density_summation", "density_eos", ["eos_and_rates(rho, fl, p, prr, irho, prm, acc, drho)"]),
-    (None, "walls", ["wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, glo, gcell, gncell, pos_ref, wx, fstart, fidx, prm)"]),
+    (None, "walls", ["wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, glo, gcell, gncell, pos_ref, wx, "
+                     "fstart, fidx, prm)"]),
     ("colour_pairs", "normals",
      ["nhat[:] = 0.0", "shift[:] = 0.0",
       "colour_pairs(pos, mass, irho, fl, start, gncell, strips, prm, wx, nhat, shift)",
