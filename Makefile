@@ -5,8 +5,8 @@ SHELL := /bin/bash
 PYTHON ?= $(shell for p in $(HOME)/.pyenv/versions/3.12*/bin/python3.12 python3.12 /usr/bin/python3.12 $(HOME)/.pyenv/versions/3.13*/bin/python3.13 python3.13; do $$p -c 'import sys; assert sys.version_info >= (3, 12)' >/dev/null 2>&1 && { echo $$p; break; }; done)
 VENV := .venv
 PY := $(VENV)/bin/python
-# threads: GNU OpenMP, a waiting thread spins 1000 times then sleeps (why: sph/__init__.py)
-export NUMBA_THREADING_LAYER ?= omp
+# threads: oneTBB (the `tbb` dependency; NUMBA_THREADING_LAYER=omp for GNU OpenMP, whose waiting thread then
+# spins 1000 times and sleeps; why: sph/__init__.py)
 export GOMP_SPINCOUNT ?= 1000
 export WM_PROJECT_DIR ?= /usr/share/openfoam
 export VTK_DEFAULT_OPENGL_WINDOW ?= vtkEGLRenderWindow

@@ -21,21 +21,22 @@ def _load_tbb():
     return False
 
 
-# The threading layer: GNU OpenMP unless NUMBA_THREADING_LAYER says otherwise; for "tbb" (pip install '.[tbb]')
-# the library is loaded here. Measured (session 9, the bench tank on 2 threads, 3 runs alone and 2 runs beside a
-# second such process, /work/out-lead/s9/layer.log): at 1.7k particles TBB takes 0.20-0.37 ms per step alone and
-# 0.17-0.19 ms beside the other process, GNU OpenMP with the spin below 0.36-0.60 and 0.42-0.56 ms; at 12k
+# The threading layer: oneTBB (the `tbb` dependency, loaded here) unless NUMBA_THREADING_LAYER says otherwise,
+# GNU OpenMP where TBB cannot be loaded. Measured (session 9, the bench tank on 2 threads, 3 runs alone and 2 runs
+# beside a second such process, /work/out-lead/s9/layer.log): at 1.7k particles TBB takes 0.20-0.37 ms per step
+# alone and 0.17-0.19 ms beside the other process, GNU OpenMP with the spin below 0.36-0.60 and 0.42-0.56 ms; at 12k
 # 0.98-1.07 / 1.26-1.47 ms against 1.44-1.58 / 1.62-1.69 ms (TBB's idle workers neither spin on a shared core nor
-# cost a wake-up per region). Not the default yet: `NUMBA_THREADING_LAYER=tbb make test` passed from a fresh clone
-# (659 passed, 15 min 32 s), but no sweep has been compared under it. (A
-# failure met while trying it is not TBB's: tests/test_time_loop.py's tank3d, compiled loop vs Python stages to
-# the bit, fails with GNU OpenMP too, at 34c9b58 as well, in `pytest -n 2` from an empty cache beside
-# test_checkpoint.py, test_golden.py and test_threads.py; it passes alone and from a warm cache.)
-os.environ.setdefault("NUMBA_THREADING_LAYER", "omp")
-if os.environ["NUMBA_THREADING_LAYER"] in ("tbb", "default", "safe", "threadsafe"):
+# cost a wake-up per region). Session 10: `sph validate --quick` under TBB gives the same table to the digit as
+# under GNU OpenMP (31 rows; its runs are on one thread each), 141 s against 150 s warm. (A failure met while trying
+# it is not TBB's: tests/test_time_loop.py's tank3d, compiled loop vs Python stages to the bit, fails with GNU
+# OpenMP too, at 34c9b58 as well, in `pytest -n 2` from an empty cache beside test_checkpoint.py, test_golden.py
+# and test_threads.py; it passes alone and from a warm cache.)
+if "NUMBA_THREADING_LAYER" not in os.environ:
+    os.environ["NUMBA_THREADING_LAYER"] = "tbb" if _load_tbb() else "omp"
+elif os.environ["NUMBA_THREADING_LAYER"] in ("tbb", "default", "safe", "threadsafe"):
     _load_tbb()
 
-# With GNU OpenMP: a short spin: a thread that finishes a parallel region waits actively for 1000 spins
+# With GNU OpenMP (NUMBA_THREADING_LAYER=omp, or no TBB): a short spin: a thread that finishes a parallel region waits actively for 1000 spins
 # (~50 us) before it sleeps. A step launches ~8 parallel regions back to back; on this kind of 2-core VM
 # waking a sleeping thread takes ~70 us (OMP_WAIT_POLICY=passive) and the workqueue layer ~150 us per
 # launch, ~1 ms per step of a 9 ms step, while an unbounded spin (libgomp's default 300000 spins,

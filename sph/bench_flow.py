@@ -101,7 +101,8 @@ def scaling(n_2d=N_2D, n_3d=N_3D, threads=(1, 2), blocks=5, log=print):
 def flow(resolution=160.0, windows=WINDOWS, threads=2, log=print):
     """The dam break through the impact: fluid particle-steps per second in each window of simulated
     time and over the whole run, steps and sorts per window; `threads` available, of which the run uses
-    as many as `sph run` would (sph.threads.threads_for: one below 20k particles)."""
+    as many as `sph run` would (sph.threads.threads_for: one below 10k particles with TBB, 20k with GNU
+    OpenMP)."""
     scene = load_scene(DAM, {"numerics.resolution": resolution, "numerics.t_end": windows[-1],
                              "physics.delta_eta": 0.1})  # as dam_break_2d_long (module docstring)
     sim = Simulation(scene)

@@ -11,7 +11,10 @@ DAM = Path(__file__).resolve().parents[1] / "cases" / "dam_break_2d.toml"
 
 def test_small_runs_take_one_thread(monkeypatch):
     monkeypatch.delenv("SPH_PARALLEL_MIN_PARTICLES", raising=False)
-    per = threads.PARALLEL_MIN_PARTICLES
+    for layer, per in threads.PARALLEL_MIN_PARTICLES.items():
+        monkeypatch.setenv("NUMBA_THREADING_LAYER", layer)
+        assert threads.parallel_min_particles() == per
+    per = threads.parallel_min_particles()
     assert threads.threads_for(per - 1, 2) == 1
     assert threads.threads_for(per, 2) == 2
     assert threads.threads_for(100 * per, 2) == 2  # never more than the caller allows
@@ -29,3 +32,31 @@ def test_bad_threshold_exits_2(monkeypatch, tmp_path, capsys):
     err = capsys.readouterr().err
     assert "SPH_PARALLEL_MIN_PARTICLES" in err and len(err.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_default_threading_layer_is_tbb_where_it_loads():
+    """With NUMBA_THREADING_LAYER unset, `import sph` picks oneTBB when the `tbb` dependency is installed
+    (sph/__init__.py loads pip's libtbb) and GNU OpenMP otherwise; a parallel loop then runs on that layer."""
+    import importlib.metadata
+    import os
+    import subprocess
+    import sys
+
+    try:
+        importlib.metadata.version("tbb")
+        expected = "tbb"
+    except importlib.metadata.PackageNotFoundError:
+        expected = "omp"
+    code = ("import sph, numba, numpy as np\n"
+            "@numba.njit(parallel=True)\n"
+            "def f(a):\n"
+            "    s = 0.0\n"
+            "    for i in numba.prange(a.size):\n"
+            "        s += a[i]\n"
+            "    return s\n"
+            "assert f(np.ones(1000)) == 1000.0\n"
+            "print(numba.threading_layer())\n")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_THREADING_LAYER"}
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == expected

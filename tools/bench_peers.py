@@ -189,7 +189,6 @@ def git_commit():
 def thread_env(threads):
     env = dict(os.environ)
     env.update(OMP_NUM_THREADS=str(threads), NUMBA_NUM_THREADS=str(threads), OMP_WAIT_POLICY="passive")
-    env.setdefault("NUMBA_THREADING_LAYER", "omp")
     return env
 
 
