@@ -27,17 +27,21 @@ def _load_tbb():
 # alone and 0.17-0.19 ms beside the other process, GNU OpenMP with the spin below 0.36-0.60 and 0.42-0.56 ms; at 12k
 # 0.98-1.07 / 1.26-1.47 ms against 1.44-1.58 / 1.62-1.69 ms (TBB's idle workers neither spin on a shared core nor
 # cost a wake-up per region). Session 10: `sph validate --quick` under TBB gives the same table to the digit as
-# under GNU OpenMP (31 rows; its runs are on one thread each), 141 s against 150 s warm. (A failure met while trying
+# under GNU OpenMP (31 rows), in the same time (141-153 s against 154 s warm; its runs take one thread each); the
+# a/dx 160 dam break on 2 threads 10.0 against 8.9 M particle-steps/s (README, "Speed"). (A failure met while trying
 # it is not TBB's: tests/test_time_loop.py's tank3d, compiled loop vs Python stages to the bit, fails with GNU
 # OpenMP too, at 34c9b58 as well, in `pytest -n 2` from an empty cache beside test_checkpoint.py, test_golden.py
-# and test_threads.py; it passes alone and from a warm cache.)
+# and test_threads.py; it passes alone and from a warm cache. Session 10 found a likely cause: a step module
+# compiled in the process and the same module loaded from Numba's cache differ by rounding (droplet_3d: colour_pairs'
+# normals, 6e-16 of acc after one evaluation; two fresh compiles agree to the bit, as do two cache loads), and two
+# pytest workers on one empty cache can give a process some functions of each kind.)
 if "NUMBA_THREADING_LAYER" not in os.environ:
     os.environ["NUMBA_THREADING_LAYER"] = "tbb" if _load_tbb() else "omp"
 elif os.environ["NUMBA_THREADING_LAYER"] in ("tbb", "default", "safe", "threadsafe"):
     _load_tbb()
 
-# With GNU OpenMP (NUMBA_THREADING_LAYER=omp, or no TBB): a short spin: a thread that finishes a parallel region waits actively for 1000 spins
-# (~50 us) before it sleeps. A step launches ~8 parallel regions back to back; on this kind of 2-core VM
+# With GNU OpenMP (NUMBA_THREADING_LAYER=omp, or no TBB): a short spin: a thread that finishes a parallel region
+# waits actively for 1000 spins (~50 us) before it sleeps. A step launches ~8 parallel regions back to back; on this kind of 2-core VM
 # waking a sleeping thread takes ~70 us (OMP_WAIT_POLICY=passive) and the workqueue layer ~150 us per
 # launch, ~1 ms per step of a 9 ms step, while an unbounded spin (libgomp's default 300000 spins,
 # OMP_WAIT_POLICY=active) takes a shared core from other work. GNU OpenMP is not fork-safe: process
