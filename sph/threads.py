@@ -13,7 +13,8 @@ so they break even near 16k-20k particles: the threshold is 20k with GNU OpenMP.
 layer, sph/__init__.py) a region costs less: session 10, the bench tank (`sph.bench_flow.time_steps`, best of 2
 blocks of 5, 2 runs, /work/out-lead/s10/layer/be.log) 1 thread against 2 at 4.3k / 6.7k / 10.1k / 14.5k particles:
 0.42 / 0.71-0.73 / 1.03-1.06 / 1.43-1.49 ms against 0.48-0.51 / 0.77-0.84 / 0.94-1.06 / 1.10-1.12 ms (GNU
-OpenMP in the same session: 0.87 / 1.04 / 1.39 / 1.53 ms on 2 threads): they break even near 10k, the threshold there.
+OpenMP in the same session: 0.62-0.87 / 1.04-1.22 / 1.33-1.39 / 1.53-1.68 ms on 2 threads): they break even near
+10k, the threshold there.
 The environment variable SPH_PARALLEL_MIN_PARTICLES overrides the threshold (0: always all threads).
 """
 import os
