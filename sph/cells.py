@@ -9,6 +9,8 @@ reaches half the margin, typically every few steps (the count is `sorts`).
 A sort is a stable counting sort by cell, then by x within each cell (sph.neighbours), into a spare set
 of the state arrays, copied back (the arrays keep their identity: the compiled time loop of
 sph/passes/time_loop.py holds them and sorts with the same `sort_in_place`; no allocation per sort).
+The gather passes take their neighbours from a list built after each sort within the same skin (nbs, nbl,
+nbf: sph/passes/cells.py, build_list), lengthened here when it was short (`grow_list`).
 """
 import math
 
@@ -25,6 +27,9 @@ NCHUNK = 64  # blocks of the displacement reduction (a fixed number, whatever th
 # nmag, shift are outputs that an evaluation rewrites for every particle
 PERMUTED = ("pos", "vel", "vel_prev", "rho", "rho_prev", "mass", "tag", "fl", "ids")
 POS, FL = PERMUTED.index("pos"), PERMUTED.index("fl")
+# states of the gathers' neighbour list, nbf[0] (sph/passes/cells.py: build_list)
+LIST_STALE, LIST_OK, LIST_SHORT, LIST_OFF = 0.0, 1.0, 2.0, 3.0
+LIST_GUESS = {2: 32, 3: 112}  # entries per particle it starts with: ~1.25 x the neighbours within 1.1 H at h/dx 1.3
 
 
 @njit(cache=True)
@@ -55,12 +60,13 @@ def max_displacement(pos, pos_ref, fl, length, periodic):
 
 @njit(cache=True)
 def sort_in_place(state, spare, keys, fresh, glo, gcell, gncell, glength, gperiodic, cid, order, start, fstart,
-                  fill, strips_out, pos_ref, fidx, periodic_slow):
+                  fill, strips_out, pos_ref, fidx, nbf, periodic_slow):
     """Reorder the state (a tuple of the arrays named in PERMUTED) by cell, in place: stable counting sort,
     then by x within each cell, of `keys` (the positions, or with fresh False a restored checkpoint's
     reference positions); permuted into `spare` and copied back, so the arrays keep their identity (the
     compiled time loop holds them). Fills start, fstart, strips_out, pos_ref (the sorted keys), fidx (the
-    fluid particles in order: those of cells [k0, k1) are fidx[fstart[k0]:fstart[k1]]); returns
+    fluid particles in order: those of cells [k0, k1) are fidx[fstart[k0]:fstart[k1]]), marks the gathers'
+    neighbour list stale (nbf, sph/passes/cells.py: build_list); returns
     (the largest number of particles in a cell, the displacement since pos_ref: 0 when fresh)."""
     pos, fl = state[POS], state[FL]
     nb.cell_ids_into(keys, glo, gcell, gncell, cid)
@@ -76,6 +82,8 @@ def sort_in_place(state, spare, keys, fresh, glo, gcell, gncell, glength, gperio
         if fl[i] > 0.0:
             fidx[m] = i
             m += 1
+    if nbf[0] != LIST_OFF:
+        nbf[0] = LIST_STALE
     disp = 0.0 if fresh else max_displacement(pos, pos_ref, fl, glength, gperiodic)
     return most, disp
 
@@ -135,15 +143,28 @@ class Cells:
              "order": np.empty(n, dtype=np.int64), "start": np.zeros(nc + 1, dtype=np.int64),
              "fstart": np.zeros(nc + 1, dtype=np.int64), "fill": np.zeros(nc + 1, dtype=np.int64),
              "strips": np.zeros(ns, dtype=np.int64), "pos_ref": np.empty_like(state[POS]),
-             "fidx": np.zeros(n, dtype=np.int64)}
+             "fidx": np.zeros(n, dtype=np.int64), "nbs": np.zeros(n + 1, dtype=np.int64),
+             "nbl": np.empty(n * LIST_GUESS[self.dim], dtype=np.int32),
+             "nbf": np.array([LIST_STALE, self.H + self.margin, 0.0])}
+        if G.periodic[0] or not math.isfinite(self.margin):
+            b["nbf"][0] = LIST_OFF
         self._buf = b
         return b
 
+    def grow_list(self):
+        """Lengthen the gathers' neighbour list when its last build found it too short (it is then built
+        again at the next evaluation; until then the gathers search the cells, with the same result)."""
+        b = self._buf
+        if b is not None and b["nbf"][0] == LIST_SHORT:
+            b["nbl"] = np.empty(int(1.25 * b["nbf"][2]) + 1024, dtype=np.int32)
+            b["nbf"][0] = LIST_STALE
+
     def arrays(self, state):
-        """(spare, cid, order, start, fstart, fill, strips, pos_ref, fidx): what sort_in_place fills, for the
-        compiled time loop."""
+        """(spare, cid, order, start, fstart, fill, strips, pos_ref, fidx, nbs, nbl, nbf): what sort_in_place
+        fills, and the gathers' neighbour list, for the compiled time loop."""
         b = self._buffers(state)
-        return tuple(b[k] for k in ("spare", "cid", "order", "start", "fstart", "fill", "strips", "pos_ref", "fidx"))
+        return tuple(b[k] for k in ("spare", "cid", "order", "start", "fstart", "fill", "strips", "pos_ref", "fidx",
+                                    "nbs", "nbl", "nbf"))
 
     def sort(self, state, keys=None):
         """Reorder the state (the arrays named in PERMUTED) by cell, in place (sort_in_place), and return
@@ -153,11 +174,11 @@ class Cells:
         positions, which rebuilds the cells of the interrupted run without reordering."""
         G = self.grid
         state = tuple(state)
-        spare, cid, order, start, fstart, fill, strips, pos_ref, fidx = self.arrays(state)
+        spare, cid, order, start, fstart, fill, strips, pos_ref, fidx, nbs, nbl, nbf = self.arrays(state)
         fresh = keys is None
         keys = state[POS] if fresh else np.ascontiguousarray(keys)
         most, self.disp = sort_in_place(state, spare, keys, fresh, G.lo, G.cell, G.ncell, G.length, G.periodic,
-                                        cid, order, start, fstart, fill, strips, pos_ref, fidx,
+                                        cid, order, start, fstart, fill, strips, pos_ref, fidx, nbf,
                                         bool(G.periodic[self.dim - 1]))
         self.cap = max(1, (27 if self.dim == 3 else 9) * most)
         self.start, self.fstart, self.strips, self.pos_ref = start, fstart, strips, pos_ref

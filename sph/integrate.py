@@ -135,6 +135,7 @@ class Simulation:
             self.mod.evaluate_all(S, W, C, G, self.prm, wx, self.cells.cap)
         else:
             self.mod.evaluate_timed(S, W, C, G, self.prm, wx, self.cells.cap, timings, t)
+        self.cells.grow_list()
 
     # ---- time stepping ------------------------------------------------------------------------------
     def update_stats(self):

@@ -83,9 +83,9 @@ class Stepper:
         sim, c = self.sim, self.sim.cells
         P, G = sim.P, c.grid
         S = tuple(getattr(P, k) if hasattr(P, k) else getattr(sim, k) for k in PERMUTED)
-        spare, cid, order, start, fstart, fill, strips, pos_ref, fidx = c.arrays(S)
+        spare, cid, order, start, fstart, fill, strips, pos_ref, fidx, nbs, nbl, nbf = c.arrays(S)
         W = tuple(getattr(P, k) if k == "p" else getattr(sim, k) for k in WORK)
-        C = (c.start, c.fstart, c.strips, c.pos_ref, cid, order, fill, fidx)
+        C = (c.start, c.fstart, c.strips, c.pos_ref, cid, order, fill, fidx, nbs, nbl, nbf)
         Gt = (G.lo, G.cell, G.ncell, G.length, G.periodic)
         box = (sim.lo, sim.length, sim.periodic, sim.lo_escape, sim.hi_escape)
         return S, spare, W, C, Gt, box
@@ -102,6 +102,7 @@ class Stepper:
         status = sim.mod.advance_steps(S, spare, W, C, G, sim.prm, box, self.K, self.Q, fv, iv, n_max,
                                        step_limit, t_out, t_tol, t_sample)
         self._unpack(fv, iv, iv[STEPS] > steps0 or status == GUARD)
+        sim.cells.grow_list()
         if status == GUARD:
             sim.check()  # raises Unstable with the particle and the reason
         return status

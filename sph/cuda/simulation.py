@@ -16,6 +16,7 @@ import numpy as np
 from numba import config, cuda
 
 from .. import guards
+from ..cells import LIST_OFF
 from ..guards import Unstable
 from ..integrators import verlet_euler
 from ..models import index, params, passes
@@ -135,7 +136,10 @@ class CudaSimulation:
                          "fcount": cuda.device_array(nc, np.int64), "fstart": cuda.device_array(nc + 1, np.int64),
                          "nofill": cuda.device_array(0, np.int64),
                          "start": cuda.device_array(nc + 1, np.int64), "fill": cuda.device_array(nc, np.int64),
-                         "all": up(np.arange(n, dtype=np.int64))}  # the wall pass's list: every particle
+                         "all": up(np.arange(n, dtype=np.int64)),  # the wall pass's list: every particle
+                         # the CPU gathers' neighbour list, off (sph.cuda.step_template._near)
+                         "nbs": up(np.zeros(1, np.int64)), "nbl": up(np.zeros(1, np.int32)),
+                         "nbf": up(np.array([LIST_OFF, 0.0, 0.0]))}
         self._red = (cuda.device_array((self._nred, st.NR)), cuda.device_array((self._nred, st.NI), np.int64),
                      cuda.device_array(st.NR), cuda.device_array(st.NI, np.int64))
         self._stale = False
@@ -203,13 +207,15 @@ class CudaSimulation:
         """Sort, then density (summation) or EOS, walls, normals, forces: fills acc, drho (on the device)."""
         self.sort()
         m, D, k, run = self.mod, self.dev, self._k, self.passes
-        # the gather passes take xref, wx after the cells: unused here (sph.cuda.step_template._hits)
+        # the gather passes take xref, wx and the neighbour list after the cells: unused here
+        # (sph.cuda.step_template._near, _hits)
         cells = (self._sortbuf["start"], *self._cells)
         prm = D["prm"]
         pos, vel, rho, p, prr, irho, mass, fl = (D[n] for n in ("pos", "vel", "rho", "p", "prr", "irho", "mass",
                                                                   "fl"))
+        nolist = (pos, 0.0, self._sortbuf["nbs"], self._sortbuf["nbl"], self._sortbuf["nbf"])
         if "density_summation" in run:
-            k(m.density_summation)(pos, mass, fl, rho, p, prr, irho, *cells, pos, 0.0, self.cap, prm)
+            k(m.density_summation)(pos, mass, fl, rho, p, prr, irho, *cells, *nolist, self.cap, prm)
         else:  # the EOS and the initial rates in one kernel, as the CPU step (sph/passes/evaluate.py)
             k(m.eos_and_rates)(rho, fl, p, prr, irho, prm, D["acc"], D["drho"])
         k(m.wall_extrapolation)(pos, vel, rho, p, prr, irho, fl, cells[0], self._sortbuf["fstart"], *self._cells,
@@ -218,15 +224,15 @@ class CudaSimulation:
             k(m.colour_pairs)(pos, mass, irho, fl, *cells, prm, D["nhat"], D["shift"])
             k(m.colour_finish)(fl, prm, D["nhat"], D["nmag"], D["wsurf"], D["shift"])
         if "density_gradient" in run:
-            k(m.density_gradient)(pos, mass, rho, irho, fl, *cells, pos, 0.0, self.cap, prm, D["grho"])
+            k(m.density_gradient)(pos, mass, rho, irho, fl, *cells, *nolist, self.cap, prm, D["grho"])
         if "viscosity_moment" in run:
-            k(m.viscosity_moment)(pos, mass, rho, irho, fl, *cells, pos, 0.0, self.cap, prm, D["cvis"])
+            k(m.viscosity_moment)(pos, mass, rho, irho, fl, *cells, *nolist, self.cap, prm, D["cvis"])
         if "density_summation" in run:
             k(m.init_rates)(fl, prm, D["acc"], D["drho"])
         k(m.pair_rates)(pos, vel, rho, prr, irho, mass, fl, *cells, prm, D["bs"], D["grho"], D["cvis"], D["acc"],
                         D["drho"], D["nnb"])
         if "surface_forces" in run:
-            k(m.surface_forces)(pos, rho, irho, mass, fl, D["nhat"], D["nmag"], D["wsurf"], *cells, pos, 0.0, self.cap,
+            k(m.surface_forces)(pos, rho, irho, mass, fl, D["nhat"], D["nmag"], D["wsurf"], *cells, *nolist, self.cap,
                                 prm, D["acc"])
         self._stale = True
 

@@ -82,6 +82,13 @@ def _hits(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx):
     return nh
 
 
+@cuda.jit(device=True)
+def _near(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx, nbs, nbl, nbf):
+    """The CPU's gathers take their neighbours from a list built at each sort (sph/passes/cells.py); the
+    device sorts at every evaluation and searches the cells (_hits)."""
+    return _hits(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx)
+
+
 @cuda.jit(cache=CACHE)
 def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell, ncell, xref, wx, lstart, lidx,
                        prm):

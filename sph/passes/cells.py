@@ -148,6 +148,81 @@ def _hits(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx):
     return nh
 
 
+# The neighbour list of the gather passes (Verlet 1967): at each sort, every fluid particle's neighbours
+# within R = H + margin (the cells' margin: sph.cells.Cells.margin) of the sorted positions, in the order
+# _hits visits them. Until the next sort no particle moves margin / 2, so a pair closer than H now was
+# closer than R then, and the list holds every neighbour: a gather tests ~1.3^d (R/H)^d candidates per
+# neighbour instead of its cells' ~5 (3D). nbf: [state, R, entries needed]; state LIST_STALE after a
+# sort, LIST_OK once built, LIST_SHORT when nbl was too short (Python grows it: sph.cells.Cells.grow_list),
+# LIST_OFF (x periodic: _hits visits i's current cells, in another order than at the sort); sph.cells.
+from sph.cells import LIST_OFF, LIST_OK, LIST_SHORT, LIST_STALE  # noqa: E402,F401
+
+
+@njit(cache=True, parallel=True)
+def build_list(xref, fl, start, lo, cell, ncell, cap, prm, nbs, nbl, nbf):
+    """The neighbour list (above) into nbs (offsets, n + 1) and nbl (entries): the neighbours of fluid i
+    within R are nbl[nbs[i]:nbs[i + 1]] (i included); none for wall particles. Two searches, a count and
+    a fill, in blocks of particles; nbf[0] = LIST_SHORT (nbf[2]: the entries needed) when nbl is short."""
+    L = prm[I_L:I_L + 3]
+    R = nbf[1]
+    n = xref.shape[1]
+    nc = min(NCHUNK, n)
+    for fill in range(2):
+        for t in prange(nc):
+            buf = np.empty(cap, dtype=np.int64)
+            ws = np.full(2 * NROW + 1, -1, dtype=np.int64)
+            i0, i1 = _block(t, n)
+            for i in range(i0, i1):
+                if fl[i] == 0.0:
+                    if fill == 0:
+                        nbs[i + 1] = 0
+                    continue
+                nh = _hits(xref, xref, fl, i, ALL, buf, ws, start, lo, cell, ncell, L, R * R, R)
+                if fill == 0:
+                    nbs[i + 1] = nh
+                else:
+                    k0 = nbs[i]
+                    for k in range(nh):
+                        nbl[k0 + k] = buf[k]
+        if fill == 0:
+            nbs[0] = 0
+            for i in range(n):
+                nbs[i + 1] += nbs[i]
+            if nbs[n] > nbl.shape[0]:
+                nbf[0] = LIST_SHORT
+                nbf[2] = nbs[n]
+                return
+    nbf[0] = LIST_OK
+
+
+@njit(inline="always")
+def _near(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx, nbs, nbl, nbf):
+    """_hits, from the neighbour list when it is built (the same j in the same order, so the same sums to
+    the bit), else from the cells."""
+    if nbf[0] != LIST_OK:
+        return _hits(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx)
+    xi = pos[0, i]
+    yi = pos[1, i]
+    zi = pos[2, i] if DIM == 3 else 0.0
+    nh = 0
+    for k in range(nbs[i], nbs[i + 1]):
+        j = nbl[k]
+        dx = min_image(xi - pos[0, j], L[0], PX)
+        dy = min_image(yi - pos[1, j], L[1], PY)
+        dz = 0.0
+        if DIM == 3:
+            dz = min_image(zi - pos[2, j], L[2], PZ)
+        r2 = dx * dx + dy * dy + dz * dz
+        buf[nh] = j
+        if which == ALL:
+            nh += r2 < H2
+        elif which == OTHERS:
+            nh += (r2 < H2) & (j != i)
+        else:
+            nh += (r2 < H2) & (fl[j] > 0.0)
+    return nh
+
+
 @njit(inline="always")
 def _sep(pos, i, j, L):
     """r_i - r_j by components (minimum image on periodic axes) and |r_ij|^2."""

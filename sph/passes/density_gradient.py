@@ -13,7 +13,7 @@ the renormalisation. Walls get 0.
 
 PIECES = {
     "loop": "gather",
-    "args": "pos, mass, rho, irho, fl, start, lo, cell, ncell, xref, wx, cap, prm, grho",
+    "args": "pos, mass, rho, irho, fl, start, lo, cell, ncell, xref, wx, nbs, nbl, nbf, cap, prm, grho",
     "doc": DOC,
     "setup": '''
 cg = SG / H ** (DIM + 1)
@@ -23,7 +23,7 @@ for k in range(DIM):
     grho[k, i] = 0.0
 if fl[i] == 0.0:
     continue
-nh = _hits(pos, xref, fl, i, OTHERS, buf, ws, start, lo, cell, ncell, L, H2, wx)
+nh = _near(pos, xref, fl, i, OTHERS, buf, ws, start, lo, cell, ncell, L, H2, wx, nbs, nbl, nbf)
 rhoi = rho[i]
 sx = 0.0
 sy = 0.0

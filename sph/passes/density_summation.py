@@ -8,7 +8,7 @@ rho_i = sum_j m_j W_ij over fluid and wall particles, for fluid i; then its EOS 
 
 PIECES = {
     "loop": "gather",
-    "args": "pos, mass, fl, rho, p, prr, irho, start, lo, cell, ncell, xref, wx, cap, prm",
+    "args": "pos, mass, fl, rho, p, prr, irho, start, lo, cell, ncell, xref, wx, nbs, nbl, nbf, cap, prm",
     "doc": DOC,
     "setup": '''
 cw = SW / H ** DIM
@@ -16,7 +16,7 @@ cw = SW / H ** DIM
     "i": '''
 if fl[i] == 0.0:
     continue
-nh = _hits(pos, xref, fl, i, ALL, buf, ws, start, lo, cell, ncell, L, H2, wx)
+nh = _near(pos, xref, fl, i, ALL, buf, ws, start, lo, cell, ncell, L, H2, wx, nbs, nbl, nbf)
 s = 0.0
 for k in range(nh):
     j = buf[k]

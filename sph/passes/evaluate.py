@@ -5,18 +5,23 @@ Python with a clock after each stage (sph.bench's stage profile). Only the passe
 (sph.models.passes) are in the text.
 
 Arguments of both: S, the particle state (sph.cells.PERMUTED order); W, the outputs and scratch of the
-passes (WORK); C, the cells (sph.cells.Cells.arrays: start, fstart, strips, pos_ref, cid, order, fill, fidx);
+passes (WORK); C, the cells (sph.cells.Cells.arrays: start, fstart, strips, pos_ref, cid, order, fill, fidx,
+and the gathers' neighbour list nbs, nbl, nbf);
 G, the grid (lo, cell, ncell, length, periodic); prm (sph.models.params); wx, the half-width of the
 pair passes' x windows (sph.cells.Cells.x_window); cap, the bound on a particle's neighbours.
 """
 STATE = "pos, vel, vel_prev, rho, rho_prev, mass, tag, fl, ids"
 WORK = ("p", "acc", "drho", "prr", "irho", "wsurf", "grho", "cvis", "nhat", "nmag", "shift", "accb")
-CELLS = "start, fstart, strips, pos_ref, cid, order, fill, fidx"
+CELLS = "start, fstart, strips, pos_ref, cid, order, fill, fidx, nbs, nbl, nbf"
 GRID = "glo, gcell, gncell, glength, gperiodic"
-_LISTS = "start, glo, gcell, gncell, pos_ref, wx"  # the cells as the gather passes take them
-# (the pass that must be in the scene, or "!pass" that must not, or None; the stage of sph.bench's
-# profile; the statements)
+_LISTS = "start, glo, gcell, gncell, pos_ref, wx, nbs, nbl, nbf"  # the cells as the gather passes take them
+# (the pass that must be in the scene, "!pass" that must not, a tuple of passes of which one must, or
+# None; the stage of sph.bench's profile; the statements)
+GATHERS = ("density_summation", "density_gradient", "viscosity_moment", "surface_forces")
 CALLS = (
+    # the gathers' neighbour list, after a sort (sph/passes/cells.py: build_list)
+    (GATHERS, "density_eos",
+     ["if nbf[0] == LIST_STALE: build_list(pos_ref, fl, start, glo, gcell, gncell, cap, prm, nbs, nbl, nbf)"]),
     ("density_summation", "density_eos",
      [f"density_summation(pos, mass, fl, rho, p, prr, irho, {_LISTS}, cap, prm)"]),
     # without summation the EOS and the initial rates share one parallel region (sph/passes/particles.py)
@@ -43,6 +48,8 @@ STAGES = ("density_eos", "walls", "normals", "interactions")
 
 
 def _wanted(cond, passes):
+    if isinstance(cond, tuple):
+        return any(c in passes for c in cond)
     return cond is None or (cond[1:] not in passes if cond.startswith("!") else cond in passes)
 
 

@@ -9,7 +9,9 @@ _frun, _window) and the candidates j of each run, with r_ij, |r_ij|, q = |r_ij|/
 
 GATHER, the per-particle passes (density_summation.py, surface_forces.py, density_gradient.py,
 viscosity_moment.py): NCHUNK
-blocks of particles in parallel, each with its own neighbour buffer and x windows (sph/passes/cells.py: _hits).
+blocks of particles in parallel, each with its own neighbour buffer and x windows; the neighbours come from
+the list built after the last sort, or from the cells while it is not built (sph/passes/cells.py: _near,
+build_list, _hits).
 
 Markers in the text: a line `# @name` takes the piece `name` of the pass; `# @candidates RUN: piece` takes
 the candidate loop over the runs RUN (RUNS: "window", the x windows of the pair passes, with r, q and

@@ -13,7 +13,8 @@ its surface neighbours, and adds sigma kappa_i g_i, g_i = sum_j m_j (1/rho_i^2 +
 
 PIECES = {
     "loop": "gather",
-    "args": "pos, rho, irho, mass, fl, nhat, nmag, wsurf, start, lo, cell, ncell, xref, wx, cap, prm, acc",
+    "args": ("pos, rho, irho, mass, fl, nhat, nmag, wsurf, start, lo, cell, ncell, xref, wx, nbs, nbl, nbf, cap, prm, "
+             "acc"),
     "doc": DOC,
     "setup": '''
 h = prm[I_h]
@@ -26,7 +27,7 @@ clw = SW / H ** (DIM + 2)
 w_i = wsurf[i]
 if fl[i] == 0.0 or (w_i <= 0.0 and ST != CSF_LSQ_BALANCED):
     continue
-nh = _hits(pos, xref, fl, i, OTHERS, buf, ws, start, lo, cell, ncell, L, H2, wx)
+nh = _near(pos, xref, fl, i, OTHERS, buf, ws, start, lo, cell, ncell, L, H2, wx, nbs, nbl, nbf)
 nxi = nhat[0, i]
 nyi = nhat[1, i]
 nzi = nhat[2, i] if DIM == 3 else 0.0

@@ -31,7 +31,7 @@ NO_WRAP = np.zeros(3, dtype=np.bool_)
 def _update_cells(S, spare, C, G, Q, fv, iv, disp, known):
     """sph.cells.Cells.due and sort: the displacement since the last sort (disp when known), a sort
     when it reaches half the margin; returns the x window H + 2 disp (Cells.x_window)."""
-    start, fstart, strips, pos_ref, cid, order, fill, fidx = C
+    start, fstart, strips, pos_ref, cid, order, fill, fidx, nbs, nbl, nbf = C
     glo, gcell, gncell, glength, gperiodic = G
     pos = S[0]
     fl = S[7]
@@ -40,7 +40,7 @@ def _update_cells(S, spare, C, G, Q, fv, iv, disp, known):
     fv[DISP] = disp
     if iv[RESORT] != 0 or 2.0 * disp >= Q[Q_MARGIN]:
         most, d = sort_in_place(S, spare, pos, True, glo, gcell, gncell, glength, gperiodic, cid, order, start,
-                                fstart, fill, strips, pos_ref, fidx, PERIODIC_SLOW)
+                                fstart, fill, strips, pos_ref, fidx, nbf, PERIODIC_SLOW)
         fv[DISP] = d
         iv[CAP] = max(1, (27 if DIM == 3 else 9) * most)
         iv[SORTS] += 1

@@ -13,7 +13,7 @@ M_i <= 0 (no neighbour) gets 1.
 
 PIECES = {
     "loop": "gather",
-    "args": "pos, mass, rho, irho, fl, start, lo, cell, ncell, xref, wx, cap, prm, cvis",
+    "args": "pos, mass, rho, irho, fl, start, lo, cell, ncell, xref, wx, nbs, nbl, nbf, cap, prm, cvis",
     "doc": DOC,
     "setup": '''
 cg = SG / H ** (DIM + 1)
@@ -22,7 +22,7 @@ cg = SG / H ** (DIM + 1)
 cvis[i] = 1.0
 if fl[i] == 0.0:
     continue
-nh = _hits(pos, xref, fl, i, OTHERS, buf, ws, start, lo, cell, ncell, L, H2, wx)
+nh = _near(pos, xref, fl, i, OTHERS, buf, ws, start, lo, cell, ncell, L, H2, wx, nbs, nbl, nbf)
 m2 = 0.0
 for k in range(nh):
     j = buf[k]
