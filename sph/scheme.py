@@ -22,7 +22,8 @@ from pathlib import Path
 from . import kernels, models
 from .models import config, params  # noqa: F401  (the step's constants and parameter vector)
 from .passes.evaluate import evaluate_source
-from .passes.loops import loop_pass
+from .passes import colour_pairs
+from .passes.loops import fuse, loop_pass
 from .stepper import INTEGRATOR_CODES
 
 HERE = Path(__file__).parent
@@ -104,9 +105,13 @@ def _source(cfg, passes, integrator="verlet"):
             templates.append(t)
     parts += [f"\n# ---- sph/passes/{t}.py{_template(t)}" for t in templates]
     for p in passes:
-        if p in LOOP_PASSES:
+        if p in LOOP_PASSES and p != "colour_pairs":  # colour_pairs: in pair_rates' loop
             pieces = importlib.import_module(f"sph.passes.{p}").PIECES
-            parts.append(f"\n# ---- {p} (sph/passes/loops.py + {p}.py)\n{loop_pass(p, pieces)}\n")
+            src = f"{p}.py"
+            if p == "pair_rates" and "colour_pairs" in passes:  # one neighbour loop for both
+                pieces = fuse(pieces, colour_pairs.PIECES, colour_pairs.CLASHES)
+                src = "pair_rates.py + colour_pairs.py, fused"
+            parts.append(f"\n# ---- {p} (sph/passes/loops.py + {src})\n{loop_pass(p, pieces)}\n")
     parts.append(f"\n# ---- sph/passes/evaluate.py{evaluate_source(passes)}")
     parts.append(f"\nINTEGRATOR, HAS_SHIFT = {INTEGRATOR_CODES[integrator]!r}, {'shift' in passes!r}\n"
                  f"# ---- sph/passes/time_loop.py{_template('time_loop')}")

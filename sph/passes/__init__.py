@@ -6,7 +6,7 @@ are in sph/terms/):
 - loops.py          the two loops, each written once: the pair loop (strips, phases, cells, runs,
                     candidates) and the gather loop (blocks of particles), and their expansion
 - pair_rates.py     pieces of the pair pass pair_rates (pressure, viscosity, continuity, delta-SPH)
-- colour_pairs.py   pieces of the pair pass colour_pairs (colour normals, Sun's shift sums)
+- colour_pairs.py   pieces of the pair pass colour_pairs (colour normals, Sun's shift sums), run in pair_rates' loop
 - density_summation.py, surface_forces.py, density_gradient.py, viscosity_moment.py: pieces of the
                     gather passes
 - particles.py      templates: eos_and_rates, init_rates

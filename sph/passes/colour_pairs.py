@@ -1,5 +1,7 @@
 """The pieces of the pair pass `colour_pairs` (colour normals and Sun's shift sums), expanded by
-sph/passes/loops.py into each scene's step.
+sph/passes/loops.py into each scene's step inside pair_rates' loop (sph.passes.loops.fuse: the candidates,
+r_ij and F_ij found once for both; droplet_3d at R/dx 10, one thread: 7.7-7.8 -> 6.6-7.3 ms per step,
+droplet_2d at 20: 0.76-0.78 -> 0.61-0.66 ms; the drop golden scene bitwise the same).
 """
 
 DOC = '''
@@ -12,6 +14,8 @@ also on aliases): grad W_ji = -grad W_ij, so the pair adds V_j F_ij r_ij to i an
 j. nsum, ssum are 0 on entry; colour_finish turns the sums into normals, weights and the shift.
 '''
 
+# its variables that pair_rates also uses for something else (sph.passes.loops.fuse renames them)
+CLASHES = ("vi", "vj", "ax", "ay", "az", "bx", "by", "bz", "gi", "gj", "fs")
 PIECES = {
     "loop": "pair",
     "args": "pos, mass, irho, fl, start, ncell, strips, prm, wx, nsum, ssum",

@@ -17,6 +17,8 @@ GRID = "glo, gcell, gncell, glength, gperiodic"
 _LISTS = "start, glo, gcell, gncell, pos_ref, wx, nbs, nbl, nbf"  # the cells as the gather passes take them
 # (the pass that must be in the scene, "!pass" that must not, a tuple of passes of which one must, or
 # None; the stage of sph.bench's profile; the statements)
+_PAIR_RATES = ("pos, vel, rho, prr, irho, mass, fl, start, fstart, gncell, strips, prm, wx, grho, cvis, vel_prev, "
+               "accb, acc, drho")
 GATHERS = ("density_summation", "density_gradient", "viscosity_moment", "surface_forces")
 CALLS = (
     # the gathers' neighbour list, after a sort (sph/passes/cells.py: build_list)
@@ -28,19 +30,17 @@ CALLS = (
     ("!density_summation", "density_eos", ["eos_and_rates(rho, fl, p, prr, irho, prm, acc, drho)"]),
     (None, "walls", ["wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, glo, gcell, gncell, pos_ref, wx, "
                      "fstart, fidx, prm)"]),
-    ("colour_pairs", "normals",
-     ["nhat[:] = 0.0", "shift[:] = 0.0",
-      "colour_pairs(pos, mass, irho, fl, start, gncell, strips, prm, wx, nhat, shift)",
-      "colour_finish(fl, prm, nhat, nmag, wsurf, shift)"]),
+    # colour_pairs' sums are found in pair_rates' loop (sph.passes.loops.fuse), into nhat, shift
+    ("colour_pairs", "normals", ["nhat[:] = 0.0", "shift[:] = 0.0"]),
     ("density_gradient", "interactions",
      [f"density_gradient(pos, mass, rho, irho, fl, {_LISTS}, cap, prm, grho)"]),
     ("viscosity_moment", "interactions",
      [f"viscosity_moment(pos, mass, rho, irho, fl, {_LISTS}, cap, prm, cvis)"]),
     ("density_summation", "interactions", ["init_rates(fl, prm, acc, drho)"]),
     (None, "interactions", ["if TVF: accb[:] = 0.0"]),  # the transport velocity's background acceleration
-    (None, "interactions",
-     ["pair_rates(pos, vel, rho, prr, irho, mass, fl, start, fstart, gncell, strips, prm, wx, grho, cvis, vel_prev, accb, "
-      "acc, drho)"]),
+    ("!colour_pairs", "interactions", [f"pair_rates({_PAIR_RATES})"]),
+    ("colour_pairs", "interactions",
+     [f"pair_rates({_PAIR_RATES}, nhat, shift)", "colour_finish(fl, prm, nhat, nmag, wsurf, shift)"]),
     ("surface_forces", "interactions",
      [f"surface_forces(pos, rho, irho, mass, fl, nhat, nmag, wsurf, {_LISTS}, cap, prm, acc)"]),
 )

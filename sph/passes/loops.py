@@ -149,3 +149,17 @@ def loop_pass(name, pieces):
     head = LOOPS[pieces["loop"]].replace("NAME", name).replace("ARGS", pieces["args"]).replace("DOC", doc)
     views = _views(pieces.get("views", ())) if pieces["loop"] == "pair" else ""
     return expand(head, dict(pieces, views=views))
+
+
+def fuse(first, second, rename):
+    """The pieces of one pair pass that evaluates two passes' pairs in one loop: `first`'s, then `second`'s
+    with the variables `rename` renamed (c_ prefixed) where the two would clash, and second's outputs as
+    arguments after first's. The candidates, r_ij, q and F_ij are found once for both."""
+    pat = re.compile(r"\b(" + "|".join(rename) + r")\b")
+    own = [a.strip() for a in first["args"].split(",")]
+    extra = [a.strip() for a in second["args"].split(",") if a.strip() not in own]
+    out = dict(first, args=", ".join(own + extra), views=tuple(first.get("views", ())) + tuple(second.get("views", ())),
+               doc=first["doc"] + "\nWith, in the same loop (sph.passes.loops.fuse):\n" + second["doc"])
+    for k in ("setup", "i", "pair", "i_end"):
+        out[k] = first.get(k, "") + "\n" + pat.sub(r"c_\1", second.get(k, ""))
+    return out
