@@ -28,7 +28,12 @@ NCHUNK = 64  # blocks of the displacement reduction (a fixed number, whatever th
 PERMUTED = ("pos", "vel", "vel_prev", "rho", "rho_prev", "mass", "tag", "fl", "ids")
 POS, FL = PERMUTED.index("pos"), PERMUTED.index("fl")
 # states of the gathers' neighbour list, nbf[0] (sph/passes/cells.py: build_list)
-LIST_STALE, LIST_OK, LIST_SHORT, LIST_OFF = 0.0, 1.0, 2.0, 3.0
+LIST_STALE, LIST_OK, LIST_SHORT, LIST_OFF, LIST_IDLE = 0.0, 1.0, 2.0, 3.0, 4.0
+# the list is built after a sort only when the cells of the last sort served this many evaluations: a build
+# costs two searches, so where the particles re-sort at (nearly) every step the cells serve the gathers
+# (measured, a sort at every step, one thread: droplet_3d at R/dx 10 9.4-9.9 ms per step with the cells,
+# 16.0-16.5 with a list built each time; cavity_2d at 50 1.56-1.59 against 2.00-2.12 ms)
+LIST_MIN_EVALS = 4
 LIST_GUESS = {2: 32, 3: 112}  # entries per particle it starts with: ~1.25 x the neighbours within 1.1 H at h/dx 1.3
 
 
@@ -66,7 +71,8 @@ def sort_in_place(state, spare, keys, fresh, glo, gcell, gncell, glength, gperio
     reference positions); permuted into `spare` and copied back, so the arrays keep their identity (the
     compiled time loop holds them). Fills start, fstart, strips_out, pos_ref (the sorted keys), fidx (the
     fluid particles in order: those of cells [k0, k1) are fidx[fstart[k0]:fstart[k1]]), marks the gathers'
-    neighbour list stale (nbf, sph/passes/cells.py: build_list); returns
+    neighbour list stale, or idle when the last cells served fewer than LIST_MIN_EVALS evaluations (nbf,
+    sph/passes/cells.py: build_list); returns
     (the largest number of particles in a cell, the displacement since pos_ref: 0 when fresh)."""
     pos, fl = state[POS], state[FL]
     nb.cell_ids_into(keys, glo, gcell, gncell, cid)
@@ -83,7 +89,8 @@ def sort_in_place(state, spare, keys, fresh, glo, gcell, gncell, glength, gperio
             fidx[m] = i
             m += 1
     if nbf[0] != LIST_OFF:
-        nbf[0] = LIST_STALE
+        nbf[0] = LIST_STALE if nbf[3] >= LIST_MIN_EVALS else LIST_IDLE
+        nbf[3] = 0.0
     disp = 0.0 if fresh else max_displacement(pos, pos_ref, fl, glength, gperiodic)
     return most, disp
 
@@ -145,7 +152,7 @@ class Cells:
              "strips": np.zeros(ns, dtype=np.int64), "pos_ref": np.empty_like(state[POS]),
              "fidx": np.zeros(n, dtype=np.int64), "nbs": np.zeros(n + 1, dtype=np.int64),
              "nbl": np.empty(n * LIST_GUESS[self.dim], dtype=np.int32),
-             "nbf": np.array([LIST_STALE, self.H + self.margin, 0.0])}
+             "nbf": np.array([LIST_STALE, self.H + self.margin, 0.0, LIST_MIN_EVALS])}
         if G.periodic[0] or not math.isfinite(self.margin):
             b["nbf"][0] = LIST_OFF
         self._buf = b
@@ -155,9 +162,10 @@ class Cells:
         """Lengthen the gathers' neighbour list when its last build found it too short (it is then built
         again at the next evaluation; until then the gathers search the cells, with the same result)."""
         b = self._buf
-        if b is not None and b["nbf"][0] == LIST_SHORT:
+        if b is not None and b["nbf"][2] > b["nbl"].shape[0]:
             b["nbl"] = np.empty(int(1.25 * b["nbf"][2]) + 1024, dtype=np.int32)
-            b["nbf"][0] = LIST_STALE
+            if b["nbf"][0] == LIST_SHORT:
+                b["nbf"][0] = LIST_STALE
 
     def arrays(self, state):
         """(spare, cid, order, start, fstart, fill, strips, pos_ref, fidx, nbs, nbl, nbf): what sort_in_place

@@ -1,6 +1,7 @@
 """The gathers' neighbour list (sph/passes/cells.py: build_list, _near): built at each sort, it holds every
 neighbour until the next one, and the steps it gives are those of the cell search to the bit; a list too
-short for its entries falls back to the cells and is lengthened (sph.cells.Cells.grow_list)."""
+short for its entries falls back to the cells and is lengthened (sph.cells.Cells.grow_list); where the
+particles re-sort at every step the list is not built."""
 import sys
 from pathlib import Path
 
@@ -10,7 +11,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent / "golden"))
 from scenes import SCENES, jittered  # noqa: E402
 
-from sph.cells import LIST_OFF, LIST_OK, LIST_STALE, PERMUTED  # noqa: E402
+from sph.cells import LIST_IDLE, LIST_OFF, LIST_OK, LIST_STALE, PERMUTED  # noqa: E402
 from sph.integrate import Simulation  # noqa: E402
 from sph.scene import load_scene, scene_from_dict  # noqa: E402
 
@@ -80,3 +81,17 @@ def test_list_and_cells_take_the_same_steps(name):
             x, y = (getattr(s.P, k) if hasattr(s.P, k) else getattr(s, k) for s in (listed, other))
             assert np.array_equal(x, y), k
         assert (listed.t, listed.steps, listed.sorts) == (other.t, other.steps, other.sorts)
+
+
+def test_a_sort_at_every_step_leaves_the_list_idle():
+    """Where the particles re-sort at every step a build would cost more than it saves: the gathers search
+    the cells (LIST_IDLE), with the same result as a run without the list."""
+    listed, cells = _sims("drop", 2)
+    cells.cells._buf["nbf"][0] = LIST_OFF
+    for s in (listed, cells):
+        s.cells.resort_always = True
+        s.stepper.advance(20, 2**62)
+    assert listed.cells._buf["nbf"][0] == LIST_IDLE
+    for k in PERMUTED + ("p", "acc", "drho"):
+        x, y = (getattr(s.P, k) if hasattr(s.P, k) else getattr(s, k) for s in (listed, cells))
+        assert np.array_equal(x, y), k

@@ -139,7 +139,7 @@ class CudaSimulation:
                          "all": up(np.arange(n, dtype=np.int64)),  # the wall pass's list: every particle
                          # the CPU gathers' neighbour list, off (sph.cuda.step_template._near)
                          "nbs": up(np.zeros(1, np.int64)), "nbl": up(np.zeros(1, np.int32)),
-                         "nbf": up(np.array([LIST_OFF, 0.0, 0.0]))}
+                         "nbf": up(np.array([LIST_OFF, 0.0, 0.0, 0.0]))}
         self._red = (cuda.device_array((self._nred, st.NR)), cuda.device_array((self._nred, st.NI), np.int64),
                      cuda.device_array(st.NR), cuda.device_array(st.NI, np.int64))
         self._stale = False

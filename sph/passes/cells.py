@@ -113,6 +113,23 @@ def _xwindow(row, j0, j1, xi_ref, wx, xref, lidx, ws, fresh):
 
 
 @njit(inline="always")
+def _keep(pos, fl, i, j, xi, yi, zi, which, L, H2):
+    """1 when j is a neighbour of i (at xi, yi, zi) that `which` keeps: |r_ij| < H, and j != i (OTHERS) or
+    j fluid (FLUID_J); else 0 (an int, no branch)."""
+    dx = min_image(xi - pos[0, j], L[0], PX)
+    dy = min_image(yi - pos[1, j], L[1], PY)
+    dz = 0.0
+    if DIM == 3:
+        dz = min_image(zi - pos[2, j], L[2], PZ)
+    r2 = dx * dx + dy * dy + dz * dz
+    if which == ALL:
+        return int(r2 < H2)
+    if which == OTHERS:
+        return int((r2 < H2) & (j != i))
+    return int((r2 < H2) & (fl[j] > 0.0))
+
+
+@njit(inline="always")
 def _hits(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx):
     """Neighbours j of particle i with |r_ij| < H into buf, in increasing j (cell order); returns their
     number. which: ALL (j = i too), OTHERS (j != i) or FLUID_J (fluid j). The candidates: the 3^d cells of
@@ -132,19 +149,8 @@ def _hits(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx):
             if not PX:
                 j0, j1 = _xwindow(row, j0, j1, xref[0, i], wx, xref, None, ws, fresh)
             for j in range(j0, j1):
-                dx = min_image(xi - pos[0, j], L[0], PX)
-                dy = min_image(yi - pos[1, j], L[1], PY)
-                dz = 0.0
-                if DIM == 3:
-                    dz = min_image(zi - pos[2, j], L[2], PZ)
-                r2 = dx * dx + dy * dy + dz * dz
                 buf[nh] = j
-                if which == ALL:
-                    nh += r2 < H2
-                elif which == OTHERS:
-                    nh += (r2 < H2) & (j != i)
-                else:
-                    nh += (r2 < H2) & (fl[j] > 0.0)
+                nh += _keep(pos, fl, i, j, xi, yi, zi, which, L, H2)
     return nh
 
 
@@ -152,10 +158,19 @@ def _hits(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx):
 # within R = H + margin (the cells' margin: sph.cells.Cells.margin) of the sorted positions, in the order
 # _hits visits them. Until the next sort no particle moves margin / 2, so a pair closer than H now was
 # closer than R then, and the list holds every neighbour: a gather tests ~1.3^d (R/H)^d candidates per
-# neighbour instead of its cells' ~5 (3D). nbf: [state, R, entries needed]; state LIST_STALE after a
-# sort, LIST_OK once built, LIST_SHORT when nbl was too short (Python grows it: sph.cells.Cells.grow_list),
-# LIST_OFF (x periodic: _hits visits i's current cells, in another order than at the sort); sph.cells.
+# neighbour instead of its cells' ~5 (3D). nbf: [state, R, entries needed, evaluations since the sort];
+# state LIST_STALE after a sort, LIST_OK once built, LIST_SHORT when nbl was too short (Python grows it:
+# sph.cells.Cells.grow_list), LIST_IDLE when the last cells served too few evaluations to pay for a build
+# (sph.cells.LIST_MIN_EVALS), LIST_OFF (x periodic: _hits visits i's current cells, in another order than
+# at the sort); the gathers search the cells but in LIST_OK.
 from sph.cells import LIST_OFF, LIST_OK, LIST_SHORT, LIST_STALE  # noqa: E402,F401
+
+
+@njit(inline="always")
+def list_due(nbf):
+    """Counts an evaluation of the gathers (nbf[3]); True when the list is to be built (LIST_STALE)."""
+    nbf[3] += 1.0
+    return nbf[0] == LIST_STALE
 
 
 @njit(cache=True, parallel=True)
@@ -207,19 +222,8 @@ def _near(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx, n
     nh = 0
     for k in range(nbs[i], nbs[i + 1]):
         j = nbl[k]
-        dx = min_image(xi - pos[0, j], L[0], PX)
-        dy = min_image(yi - pos[1, j], L[1], PY)
-        dz = 0.0
-        if DIM == 3:
-            dz = min_image(zi - pos[2, j], L[2], PZ)
-        r2 = dx * dx + dy * dy + dz * dz
         buf[nh] = j
-        if which == ALL:
-            nh += r2 < H2
-        elif which == OTHERS:
-            nh += (r2 < H2) & (j != i)
-        else:
-            nh += (r2 < H2) & (fl[j] > 0.0)
+        nh += _keep(pos, fl, i, j, xi, yi, zi, which, L, H2)
     return nh
 
 

@@ -23,7 +23,7 @@ GATHERS = ("density_summation", "density_gradient", "viscosity_moment", "surface
 CALLS = (
     # the gathers' neighbour list, after a sort (sph/passes/cells.py: build_list)
     (GATHERS, "density_eos",
-     ["if nbf[0] == LIST_STALE: build_list(pos_ref, fl, start, glo, gcell, gncell, cap, prm, nbs, nbl, nbf)"]),
+     ["if list_due(nbf): build_list(pos_ref, fl, start, glo, gcell, gncell, cap, prm, nbs, nbl, nbf)"]),
     ("density_summation", "density_eos",
      [f"density_summation(pos, mass, fl, rho, p, prr, irho, {_LISTS}, cap, prm)"]),
     # without summation the EOS and the initial rates share one parallel region (sph/passes/particles.py)
