@@ -30,11 +30,11 @@ HERE = Path(__file__).parent
 PASSES_DIR = HERE / "passes"
 TERMS_DIR = HERE / "terms"
 # where each pass of sph.models.PASSES comes from: a template of sph/passes/, or (LOOP_PASSES) the pieces
-# of sph/passes/<pass>.py in one of the loops of sph/passes/loops.py; "shift" is the integrator's drift
+# of sph/passes/<pass>.py in one of the loops of sph/passes/loops.py (colour_pairs' pieces in pair_rates'
+# loop, sph.passes.loops.fuse); "shift" is the integrator's drift
 TEMPLATES = {"equation_of_state": "particles", "init_rates": "particles", "wall_extrapolation": "walls",
              "colour_finish": "colour_finish"}
-LOOP_PASSES = ("density_summation", "colour_pairs", "density_gradient", "viscosity_moment", "pair_rates",
-               "surface_forces")
+LOOP_PASSES = ("density_summation", "density_gradient", "viscosity_moment", "pair_rates", "surface_forces")
 ALWAYS = ("cells", "pairs")  # the neighbour machinery every pass uses
 _loaded = {}
 
@@ -105,7 +105,7 @@ def _source(cfg, passes, integrator="verlet"):
             templates.append(t)
     parts += [f"\n# ---- sph/passes/{t}.py{_template(t)}" for t in templates]
     for p in passes:
-        if p in LOOP_PASSES and p != "colour_pairs":  # colour_pairs: in pair_rates' loop
+        if p in LOOP_PASSES:
             pieces = importlib.import_module(f"sph.passes.{p}").PIECES
             src = f"{p}.py"
             if p == "pair_rates" and "colour_pairs" in passes:  # one neighbour loop for both
