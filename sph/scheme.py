@@ -158,8 +158,16 @@ def step_key(scene):
 
 def is_compiled(name):
     """Whether the cache holds machine code of step module `name` (Numba's index of its time loop, the
-    last function a run compiles)."""
-    return any((cache_dir() / "__pycache__").glob(f"{name}.advance_steps-*.nbi"))
+    last function a run compiles). Numba keeps it beside the source, or under NUMBA_CACHE_DIR when that is
+    set (numba.core.caching.UserProvidedCacheLocator: the source's folder name and a hash of its path)."""
+    import numba
+    from numba.core.caching import UserProvidedCacheLocator
+
+    src = cache_dir() / f"{name}.py"
+    dirs = [cache_dir() / "__pycache__"]
+    if numba.config.CACHE_DIR:
+        dirs.insert(0, Path(numba.config.CACHE_DIR) / UserProvidedCacheLocator.get_suitable_cache_subpath(str(src)))
+    return any(any(d.glob(f"{name}.advance_steps-*.nbi")) for d in dirs)
 
 
 def load_source(src, key, prefix):

@@ -87,3 +87,31 @@ def test_tail_job_runs_once_on_a_free_worker(tmp_path):
         bad = Tail(write_marker, (str(tmp_path / "no" / "such" / "dir.txt"),), 1.0)
         assert run_local([], n_jobs, bad) == []
         assert isinstance(bad.error, FileNotFoundError)
+
+
+IS_COMPILED = """
+import sys
+from sph import scheme
+src = "from numba import njit\\n\\n@njit(cache=True)\\ndef advance_steps(x):\\n    return x + 1\\n"
+before = scheme.is_compiled("sph_step_probe")
+scheme.load_source(src, "probe", "sph_step").advance_steps(1)
+print(before, scheme.is_compiled("sph_step_probe"))
+"""
+
+
+def test_is_compiled_finds_numba_cache_dir(tmp_path):
+    """sph.scheme.is_compiled finds a module's machine code beside its source and under NUMBA_CACHE_DIR (where
+    Numba puts it when that is set: the sweep's order must not take every module for uncompiled there)."""
+    import subprocess
+    import sys
+
+    for numba_dir in (None, tmp_path / "numba"):
+        env = dict(os.environ, SPH_CACHE_DIR=str(tmp_path / f"sph_{numba_dir is None}"))
+        env.pop("NUMBA_CACHE_DIR", None)
+        if numba_dir is not None:
+            env["NUMBA_CACHE_DIR"] = str(numba_dir)
+        out = subprocess.run([sys.executable, "-c", IS_COMPILED], env=env, capture_output=True, text=True,
+                             check=True).stdout.split()
+        assert out == ["False", "True"], (numba_dir, out)
+        if numba_dir is not None:
+            assert not (tmp_path / "sph_False" / "__pycache__").exists()  # it was not beside the source
