@@ -4,6 +4,7 @@ formatted here and in the modules this one calls."""
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import json
 import multiprocessing
 import os
@@ -25,7 +26,9 @@ MIN_CASES_PER_JOB = 3  # a worker's start (imports: ~2 s) pays off from about 3 
 MARKER = ".sph-report"  # marks a folder this module wrote, so a rebuild may replace it
 
 
+@functools.cache
 def _env():
+    """One Jinja2 environment per process: it keeps the templates compiled (~15 ms each) across pages."""
     import jinja2
 
     return jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), autoescape=True,
