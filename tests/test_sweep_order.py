@@ -115,3 +115,19 @@ def test_is_compiled_finds_numba_cache_dir(tmp_path):
         assert out == ["False", "True"], (numba_dir, out)
         if numba_dir is not None:
             assert not (tmp_path / "sph_False" / "__pycache__").exists()  # it was not beside the source
+
+
+def test_progress_eta_follows_the_estimated_work(capsys):
+    """The ETA is the estimated work left at the pace of the work done (not the count of runs left): a run of
+    30 of 40 estimated seconds done in 60 s leaves 10 s of work, 20 s at that pace."""
+    import re
+    import time
+
+    from validation.sweep import _progress
+
+    work = [0.0, 40.0]
+    job = SimpleNamespace(label="sph case @ 10")
+    _progress(1, 5, job, {"status": "ok", "wall_time_s": 60.0}, time.perf_counter() - 60.0, work, 30.0)
+    assert work == [30.0, 10.0]
+    eta = float(re.search(r"ETA (\d+) s", capsys.readouterr().err).group(1))
+    assert 19 <= eta <= 21, eta

@@ -47,22 +47,29 @@ class Plan:
     settings: dict = field(default_factory=dict)    # case -> [overrides at the base resolution]
 
 
-# Expected seconds per run (measured here, 2 cores): used for the up-front estimate only.
+# Seconds per run with its step module compiled, on one thread beside a second run (a sweep's 2 processes on
+# this 2-core host): the sweep's longest-first order and its up-front estimate. Measured in session 12 (the quick
+# sweep and the 34 runs of 6c37723's full plan, warm caches, /work/out-lead/s12/); the entries marked (old) were not
+# re-run then and are the earlier, slower code's.
 def _estimate(case, solver, res):
-    base = {"dam_break_2d": (20, 7), "droplet_2d": (15, 7), "droplet_low_nu_2d": (15, 7), "droplet_mode3_2d": (15, 13),
-            "droplet_rest_2d": (15, 4), "droplet_square_2d": (15, 12),
-            "dam_break_impact_2d": (20, 25), "taylor_green_2d": (50, 40), "droplet_3d": (10, 75),
-            "poiseuille_2d": (20, 3), "dam_break_3d": (12, 20), "couette_2d": (20, 12),
-            "cavity_2d": (25, 30), "cavity_re1000_2d": (50, 600), "taylor_couette_2d": (20, 8),
+    base = {"dam_break_2d": (40, 6.6), "droplet_2d": (20, 10.2), "droplet_mode3_2d": (15, 2.5),
+            "droplet_rest_2d": (15, 2.0), "droplet_square_2d": (15, 6.3), "dam_break_impact_2d": (20, 2.1),
+            "taylor_green_2d": (50, 9.1), "droplet_3d": (15, 208), "poiseuille_2d": (40, 11.6),
+            "dam_break_3d": (16, 51), "couette_2d": (20, 0.9), "cavity_2d": (25, 7.4), "taylor_couette_2d": (20, 2.8),
+            # (old)
+            "droplet_low_nu_2d": (15, 7), "cavity_re1000_2d": (50, 600),
             "dam_break_2d_long": (160, 3600)}  # T = 8: ~76k steps of 65,618 particles (51,200 fluid), 0.044 s/step
     # on one thread of this machine when quiet (0.095 s/step at load 12): 55 min, up to 2 h on a busy machine
     if solver == "interfoam":
-        base = {"dam_break_2d": (20, 8), "droplet_2d": (10, 10), "droplet_3d": (10, 110),
-                "poiseuille_2d": (20, 10), "dam_break_3d": (10, 200),
+        base = {"dam_break_2d": (40, 94), "droplet_2d": (20, 48), "droplet_3d": (10, 129), "poiseuille_2d": (40, 34),
+                # (old)
+                "dam_break_3d": (10, 200),
                 "dam_break_impact_2d": (20, 100)}  # 8,560 cells, 3,507 steps (dt capped at the 0.2 ms probe interval);
-    # 34,400 cells at 40: 600 s of CPU (834 s wall at load ~3)
+        # 34,400 cells at 40: 600 s of CPU (834 s wall at load ~3)
     if solver == "icofoam":
-        base = {"couette_2d": (20, 15), "cavity_2d": (50, 40), "cavity_re1000_2d": (100, 330),
+        base = {"couette_2d": (20, 2.2), "cavity_2d": (50, 11.2),
+                # (old)
+                "cavity_re1000_2d": (100, 330),
                 "taylor_green_2d": (100, 155)}  # 5000 steps at any resolution: 7.4 / 26 / 154 s at 25 / 50 / 100
     r0, t0 = base.get(case, (res, 30))
     dim = 3 if case.endswith("3d") else 2

@@ -178,10 +178,16 @@ def main_validate(argv=None):
             print(f"sph validate: interFoam runs SKIPPED: {why}", file=sys.stderr)
             with_foam = False
     jobs = plan_jobs(QUICK if args.quick else FULL, args.cases, with_foam)
-    est = sum(j.est_s for j in jobs) / (1 if args.scheduler else args.jobs)
+    est = (sum(j.est_s for j in jobs) + (0 if args.no_stability else MAPS_EST_S[args.quick])) / \
+        (1 if args.scheduler else args.jobs)
     where = "one worker (divide by the workers)" if args.scheduler else f"{args.jobs} process(es)"
+    modules = {k for k in compile_groups(jobs).values() if k is not None}
+    from sph import scheme
+
+    todo = sum(1 for k in modules if not scheme.is_compiled(k))
     print(f"sph validate: {len(jobs)} runs ({'quick' if args.quick else 'full'}), expected about "
-          f"{est / 60:.0f} min on {where} if nothing is cached", file=sys.stderr)
+          f"{(est + todo * COMPILE_S) / 60:.1f} min on {where}, of which {todo * COMPILE_S / 60:.1f} min compiling "
+          f"{todo} of the {len(modules)} step modules (then the report)", file=sys.stderr)
     t0 = time.perf_counter()
     maps = None if args.no_stability else Path(args.table).parent / "stability"
     tail = None
@@ -206,6 +212,11 @@ def main_validate(argv=None):
 
     build_report(args.table, args.report)
     return 0 if not failed else 1
+
+
+# wall seconds a step module's first compile adds to a sweep on this 2-core host (session 12: the quick sweep took
+# 367 s with its 11 modules to compile, 118-119 s with them cached)
+COMPILE_S = 22.0
 
 
 def compile_groups(jobs):
@@ -302,9 +313,10 @@ def run_local(jobs, n_jobs, tail=None):
     rows = []
     t0 = time.perf_counter()
     if n_jobs == 1:
+        progress = [0.0, sum(j.est_s for j in jobs)]
         for k, j in enumerate(jobs):
             rows.append(execute(j, threads=threads))
-            _progress(k + 1, len(jobs), j, rows[-1], t0)
+            _progress(k + 1, len(jobs), j, rows[-1], t0, progress, j.est_s)
         if tail is not None:
             try:
                 tail.fn(*tail.args, threads=threads)
@@ -314,6 +326,8 @@ def run_local(jobs, n_jobs, tail=None):
     from sph import scheme
 
     order = CompileOrder(jobs, compile_groups(jobs), scheme.is_compiled)
+    w = [j.est_s + (COMPILE_S if i in order.lead_of else 0.0) for i, j in enumerate(jobs)]
+    progress = [0.0, sum(w)]
     # spawn: the GNU OpenMP runtime of the solver's threads is not fork-safe
     with ProcessPoolExecutor(max_workers=n_jobs, mp_context=multiprocessing.get_context("spawn")) as ex:
         futs = {}
@@ -340,14 +354,18 @@ def run_local(jobs, n_jobs, tail=None):
             else:
                 rows.append(f.result())
                 order.done(i)
-                _progress(len(rows), len(jobs), jobs[i], rows[-1], t0)
+                _progress(len(rows), len(jobs), jobs[i], rows[-1], t0, progress, w[i])
             fill()
     return rows
 
 
-def _progress(done, total, job, row, t0):
+def _progress(done, total, job, row, t0, work, w):
+    """A finished run's line. work: [estimated seconds of the runs done, left], moved by this run's w (its
+    jobs.Job.est_s, plus COMPILE_S where it compiled its module); the ETA is the work left at the sweep's pace."""
     wall = time.perf_counter() - t0
-    eta = wall / done * (total - done)
+    work[0] += w
+    work[1] -= w
+    eta = wall * max(work[1], 0.0) / work[0] if work[0] > 0 else wall / done * (total - done)
     print(f"[{done}/{total}] {job.label}: {row['status']} ({row['wall_time_s']:.1f} s)  elapsed {wall:.0f} s, "
           f"ETA {eta:.0f} s", file=sys.stderr)
 
