@@ -47,6 +47,13 @@ def _neighbours(sim, i):
     return set(np.flatnonzero(r2 < H * H)) - {i}
 
 
+def _assert_same_state(a, b):
+    """The particles' arrays, p, acc and drho of two runs are equal to the bit."""
+    for k in PERMUTED + ("p", "acc", "drho"):
+        x, y = (getattr(s.P, k) if hasattr(s.P, k) else getattr(s, k) for s in (a, b))
+        assert np.array_equal(x, y), k
+
+
 @pytest.mark.parametrize("name", NAMES)
 def test_the_list_holds_every_neighbour_between_sorts(name):
     (sim,) = _sims(name, 1)
@@ -77,9 +84,7 @@ def test_list_and_cells_take_the_same_steps(name):
     assert listed.cells._buf["nbf"][0] == LIST_OK and short.cells._buf["nbf"][0] == LIST_OK
     assert short.cells._buf["nbl"].shape[0] > 1
     for other in (cells, short):
-        for k in PERMUTED + ("p", "acc", "drho"):
-            x, y = (getattr(s.P, k) if hasattr(s.P, k) else getattr(s, k) for s in (listed, other))
-            assert np.array_equal(x, y), k
+        _assert_same_state(listed, other)
         assert (listed.t, listed.steps, listed.sorts) == (other.t, other.steps, other.sorts)
 
 
@@ -92,6 +97,4 @@ def test_a_sort_at_every_step_leaves_the_list_idle():
         s.cells.resort_always = True
         s.stepper.advance(20, 2**62)
     assert listed.cells._buf["nbf"][0] == LIST_IDLE
-    for k in PERMUTED + ("p", "acc", "drho"):
-        x, y = (getattr(s.P, k) if hasattr(s.P, k) else getattr(s, k) for s in (listed, cells))
-        assert np.array_equal(x, y), k
+    _assert_same_state(listed, cells)
