@@ -1,9 +1,12 @@
-"""The solver's numbers do not move under restructuring or speed work: one evaluation and STEPS steps of
-five small scenes (tests/golden/scenes.py) give the same acc, drho, p, rho, pos, vel (and colour normals,
-shift) as the golden arrays tests/golden/*.npz, to 1e-12 of each field's magnitude, particle by particle
-(matched by id), and the same dt; the wall particles' p, rho and ghost velocity are checked on their own
-scale, so a wall error is not hidden by the fluid's. The arrays were made from the frozen
-pre-optimisation solver (tests/golden/make_golden.py says how, and when to regenerate them).
+"""The solver's numbers do not move under restructuring or speed work: one evaluation and STEPS steps of five small
+scenes (tests/golden/scenes.py) give the same acc, drho, p, rho, pos, vel (and colour normals, shift) as the
+golden arrays tests/golden/*.npz, to 1e-12 of each field's magnitude, particle by particle (matched by id), and
+dt to the same 1e-12 (not to the bit: dt follows max |a|, a maximum over sums that the pair loops add in a
+reassociated order (PAIR_MATH), which the code Numba generates for the host's CPU may change; on session 13's
+host, an AMD EPYC with AVX2 and no AVX-512, step 2's dt was 1 ulp from the golden one, 1.0074055034499133e-4
+against ...131e-4, the fields within tolerance); the wall particles' p, rho and ghost velocity are checked on
+their own scale, so a wall error is not hidden by the fluid's. The arrays were made from the frozen pre-
+optimisation solver (tests/golden/make_golden.py says how, and when to regenerate them).
 """
 import sys
 from pathlib import Path
@@ -66,7 +69,8 @@ def test_same_numbers_as_golden(name):
     _compare(sim, gold, "evaluate")
     for s in range(1, STEPS + 1):
         sim.step()
-        assert sim.dt == float(gold[f"step{s}_dt"]), f"step {s}: dt {sim.dt!r} != golden {float(gold[f'step{s}_dt'])!r}"
+        ref = float(gold[f"step{s}_dt"])
+        assert abs(sim.dt - ref) <= RTOL * ref, f"step {s}: dt {sim.dt!r} != golden {ref!r}"
         _compare(sim, gold, f"step{s}")
 
 
