@@ -5,8 +5,8 @@ dt to the same 1e-12 (not to the bit: dt follows max |a|, a maximum over sums th
 reassociated order (PAIR_MATH), which the code Numba generates for the host's CPU may change; on session 13's
 host, an AMD EPYC with AVX2 and no AVX-512, step 2's dt was 1 ulp from the golden one, 1.0074055034499133e-4
 against ...131e-4, the fields within tolerance); the wall particles' p, rho and ghost velocity are checked on
-their own scale, so a wall error is not hidden by the fluid's. The arrays were made from the frozen pre-
-optimisation solver (tests/golden/make_golden.py says how, and when to regenerate them).
+their own scale, so a wall error is not hidden by the fluid's. The arrays were made from the frozen
+pre-optimisation solver (tests/golden/make_golden.py says how, and when to regenerate them).
 """
 import sys
 from pathlib import Path
