@@ -10,8 +10,12 @@ SKIN H / 2 since the last sort.
 """
 from dataclasses import dataclass
 
+import llvmlite.ir as llir
+import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 
 @dataclass
@@ -149,6 +153,26 @@ def permute_state(order, pos, vel, vel_prev, rho, rho_prev, mass, tag, fl, ids,
 
 
 N_STRIPS = 32  # strips of the pair-symmetric pass (sph/passes/pair_rates.py), 2 phases of 16
+numba.get_num_threads()  # starts the threading layer, which defines the symbols chunksize() calls
+
+
+@intrinsic
+def chunksize(typingctx, n):
+    """numba.set_parallel_chunksize(n) in compiled code, returning the previous chunk size: the parallel
+    loops after it hand out n iterations at a time to the threads that are free (0: Numba's default, an
+    equal share of the iterations to each thread, in order). Numba's own set_parallel_chunksize calls
+    the threading layer through a ctypes pointer, which keeps a function that calls it out of the cache;
+    this calls the layer's C functions by name, as Numba's parallel loops themselves do
+    (numba/parfors/parfor_lowering.py), so it caches."""
+    def codegen(context, builder, sig, args):
+        u = llir.IntType(types.uintp.bitwidth)
+        get = cgutils.get_or_insert_function(builder.module, llir.FunctionType(u, []), "get_parallel_chunksize")
+        put = cgutils.get_or_insert_function(builder.module, llir.FunctionType(llir.VoidType(), [u]),
+                                             "set_parallel_chunksize")
+        old = builder.call(get, [])
+        builder.call(put, [context.cast(builder, args[0], sig.args[0], types.uintp)])
+        return context.cast(builder, old, types.uintp, types.intp)
+    return types.intp(n), codegen
 
 
 @njit(cache=True)

@@ -60,3 +60,33 @@ def test_default_threading_layer_is_tbb_where_it_loads():
     r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1] == expected
+
+
+def test_chunksize_sets_and_restores_from_compiled_code_and_caches(tmp_path):
+    """sph.neighbours.chunksize, which the pair passes call around their loop over strips (sph/passes/loops.py:
+    one strip at a time to whichever thread is free, then Numba's default again), sets the chunk size from
+    compiled code and returns the previous one, and a function calling it goes into Numba's cache (Numba's own
+    set_parallel_chunksize, a ctypes pointer, would keep every step module out of it)."""
+    import subprocess
+    import sys
+    import textwrap
+
+    (tmp_path / "m.py").write_text(textwrap.dedent("""
+        import numba
+        from numba import njit
+        from sph.neighbours import chunksize
+
+        @njit(cache=True)
+        def f(n):
+            old = chunksize(n)
+            mid = chunksize(old)
+            return old, mid
+
+        print(f(3), numba.get_parallel_chunksize())
+    """))
+    for _ in range(2):  # compiled, then loaded from the cache
+        r = subprocess.run([sys.executable, "m.py"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr[-2000:]
+        assert r.stdout.split() == ["(0,", "3)", "0"]
+        assert "Cannot cache" not in r.stderr
+    assert list((tmp_path / "__pycache__").glob("m.f-*.nbi"))

@@ -19,7 +19,7 @@ GRAD_WENDLAND = G_DF is _wendland_c2_df
 # Floating-point licence of the pair loops: reassociation (vectorised sums over neighbours), contraction
 # (FMA), reciprocals, signed zeros. Not nnan/ninf/afn: NaN and inf still propagate to the guard rails.
 # The sums differ from strict left-to-right order by ~1e-16 relative per term
-# (tests/test_performance_invariants.py: within 1e-12 of the pre-optimisation results).
+# (tests/test_golden.py: within 1e-12 of the pre-optimisation results).
 PAIR_MATH = {"reassoc", "contract", "arcp", "nsz"}
 
 

@@ -33,6 +33,10 @@ def NAME(ARGS):
     # @views
     # @setup
     scratch = np.zeros((ns, NSCR), dtype=np.int64)  # per strip: x windows and the current run (_frun, _window)
+    # strips handed out one at a time (Numba's default gives each thread an equal share of them, in order:
+    # with the fluid in the bottom rows the first thread had every fluid strip); the sums do not change,
+    # as a phase's strips write to disjoint particles
+    chunk = chunksize(1)
     for phase in range(2):
         for s2 in prange((ns - phase + 1) // 2):
             s = 2 * s2 + phase
@@ -52,6 +56,7 @@ def NAME(ARGS):
                     # @i
                     # @candidates window: pair
                     # @i_end
+    chunksize(chunk)
 '''
 
 GATHER = '''
