@@ -19,7 +19,7 @@ import pkgutil
 import sys
 from pathlib import Path
 
-from . import kernels, models
+from . import kernels, models, numba_compile
 from .models import config, params  # noqa: F401  (the step's constants and parameter vector)
 from .passes.evaluate import evaluate_source
 from .passes import colour_pairs
@@ -37,6 +37,7 @@ TEMPLATES = {"equation_of_state": "particles", "init_rates": "particles", "wall_
 LOOP_PASSES = ("density_summation", "density_gradient", "viscosity_moment", "pair_rates", "surface_forces")
 ALWAYS = ("cells", "pairs")  # the neighbour machinery every pass uses
 _loaded = {}
+numba_compile.install()  # a faster Numba copy propagation, same machine code (sph/numba_compile.py)
 
 
 def cache_dir():

@@ -9,6 +9,12 @@ sph.integrators, in the same order, so the numbers are the same to the bit. The 
 Python (sph.stepper) at the output time, at a step limit (max_steps, a checkpoint), after the step that
 reaches t_sample (probes), or when the state crossed a guard rail (sph.guards.check then raises with
 the particle and the reason). fv, iv hold the scalars of the run (sph.stepper.FV, IV).
+
+Only advance_steps is compiled on its own: one_step and its helpers are inlined into it (inline="always").
+Numba links each compiled callee's code into its caller and optimises and emits the whole again, so every
+level between advance_steps and the passes paid for the sort, the guard rails and the passes once more
+(measured on dam_break_2d's step module: one_step 6.6 s and _update_cells 3.1 s of compile, of 54.8 s, when
+they were compiled on their own; the same numbers to the bit after 3,236 steps).
 """
 # ==== CONFIG (replaced by sph.scheme) ====
 from sph.passes._defaults import *  # noqa: F403
@@ -27,7 +33,7 @@ NO_BOX = np.zeros(3)
 NO_WRAP = np.zeros(3, dtype=np.bool_)
 
 
-@njit(cache=True)
+@njit(inline="always")
 def _update_cells(S, spare, C, G, Q, fv, iv, disp, known):
     """sph.cells.Cells.due and sort: the displacement since the last sort (disp when known), a sort
     when it reaches half the margin; returns the x window H + 2 disp (Cells.x_window)."""
@@ -47,7 +53,7 @@ def _update_cells(S, spare, C, G, Q, fv, iv, disp, known):
     return Q[Q_H] + 2.0 * fv[DISP]
 
 
-@njit(cache=True)
+@njit(inline="always")
 def _crossed(fv, iv, Q):
     """Whether the state or the step crossed a guard rail (the tests of sph.guards.check)."""
     if iv[I_NONFINITE] >= 0 or not math.isfinite(fv[AMAX]) or iv[I_OUTSIDE] >= 0:
@@ -57,7 +63,7 @@ def _crossed(fv, iv, Q):
     return iv[DT0_SET] != 0 and iv[LIMIT] != OUTPUT and fv[DT] < Q[Q_COLLAPSE] * fv[DT0]
 
 
-@njit(cache=True)
+@njit(inline="always")
 def _end_step(S, W, box, Q, fv, iv, dt):
     """Time, step count, the reductions of the new state (mode STATS) and its check."""
     pos, vel, vel_prev, rho, rho_prev, mass, tag, fl, ids = S
@@ -71,7 +77,7 @@ def _end_step(S, W, box, Q, fv, iv, dt):
     return _crossed(fv, iv, Q)
 
 
-@njit(cache=True)
+@njit(inline="always")
 def one_step(S, spare, W, C, G, prm, box, K, Q, fv, iv, t_stop):
     """One step (module docstring); True when the state crossed a guard rail."""
     pos, vel, vel_prev, rho, rho_prev, mass, tag, fl, ids = S
