@@ -71,7 +71,8 @@ def test_simulator_equals_cpu_other_models():
     """The other models, two steps each in 2D (sph.cuda.selfcheck.VARIANTS): summation density with kdk,
     Mueller viscosity and the colour-field surface tension; antuono_2010 with the second-moment correction,
     shifting, CSF and the symplectic integrator; Espanol-Revenga viscosity, artificial viscosity,
-    molteni_2009 with delta_eta, free slip and the ideal-gas EOS."""
+    molteni_2009 with delta_eta, free slip and the ideal-gas EOS; csf_lsq_balanced; a periodic channel with a
+    body force, a moving floor and a rotating disc."""
     res = _selfcheck("--dim", "2", "--side", "4", "--steps", "1,2", "--variant", "all")
     for variant, r in res.items():
         _assert_equal(r, [1, 2])
@@ -141,9 +142,8 @@ def _have_toolkit():
 
 @pytest.mark.skipif(not _have_toolkit(), reason="needs NVVM and NVRTC (pip install '.[cuda]'): the kernels are "
                     "NOT compiled for a real GPU here")
-@pytest.mark.parametrize("args", [["--dim", "3"], ["--variant", "antuono_shift"], ["--variant", "periodic_channel"],
-                                  ["--variant", "moving_obstacle"]],
-                         ids=["3d", "antuono_shift", "periodic_channel", "moving_obstacle"])
+@pytest.mark.parametrize("args", [["--dim", "3"], ["--variant", "antuono_shift"], ["--variant", "periodic_channel"]],
+                         ids=["3d", "antuono_shift", "periodic_channel"])  # the last: moving floor, rotating disc
 def test_kernels_compile_to_ptx(args):
     """Every kernel of the scene's device step, typed and lowered for the CUDA target (the @njit model
     functions called from kernels included) and compiled by NVVM to PTX for sm_90, without a GPU."""

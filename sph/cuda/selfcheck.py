@@ -9,8 +9,8 @@ SCENES: a 2D and a 3D block of fluid in the corner of walls x-, y- (z-) with ope
 fourtakas_2019 density diffusion and csf_lsq surface tension (the drops' model), a free surface above;
 and variants for the other models (summation + kdk, antuono_2010 + the second-moment correction +
 shifting + symplectic, Mueller / Espanol-Revenga viscosity, artificial viscosity, CSF, colour field,
-free slip, ideal gas; the Mueller and quintic kernels; a moving floor; a rotating disc; csf_lsq_balanced) and a channel periodic in x with a body force and
-the cubic spline.
+free slip, ideal gas; the Mueller and quintic kernels; csf_lsq_balanced) and a channel periodic in x with a body
+force, the cubic spline, a moving floor and a rotating disc.
 """
 import argparse
 import json
@@ -35,14 +35,14 @@ VARIANTS = {
     "central_artificial": dict(viscosity="espanol_revenga_2003", artificial_viscosity=0.05,
                                density_diffusion="molteni_2009", delta_eta=0.1, wall_slip="free_slip",
                                eos="ideal_gas", surface_tension="none", _kernel="quintic_spline"),
-    # a channel periodic in x between walls y-, y+ (Poiseuille's), driven by a body force; cubic spline
+    # a channel periodic in x between walls y-, y+ (Poiseuille's), driven by a body force, cubic spline; its
+    # floor moving along x (a moving wall: the Adami ghost velocity 2 v_w - vtilde) and a disc in it rotating
+    # about its centre (a moving obstacle: ghost velocity 2 Omega x r - vtilde). One scene for the three, as
+    # each variant costs a step module's compile (~30-90 s of tests/test_cuda.py on a 2-core host)
     "periodic_channel": dict(surface_tension="none", density_diffusion="molteni_2009", gravity="none",
                              body_force=[0.5, 0.0], _periodic=True, _kernel="cubic_spline",
-                             _initial={"field": "taylor_green", "U": 0.1}),  # drho of a uniform channel: 0 +- round-off
-    # the floor moving along x (a moving wall: the Adami ghost velocity 2 v_w - vtilde)
-    "moving_wall": dict(surface_tension="none", _wall_velocity={"y-": [0.2, 0.0]}),
-    # a disc in the fluid rotating about its centre (a moving obstacle: ghost velocity 2 Omega x r - vtilde)
-    "moving_obstacle": dict(surface_tension="none", _rotating_disc=5.0),
+                             _initial={"field": "taylor_green", "U": 0.1},  # drho of a uniform channel: 0 +- round-off
+                             _wall_velocity={"y-": [0.2, 0.0]}, _rotating_disc=5.0),
     # the 2D drops' surface tension (a gather pass: its device form is generated from its pieces)
     "balanced": dict(surface_tension="csf_lsq_balanced", surface_offset=0.5, _integrator="symplectic"),
 }
