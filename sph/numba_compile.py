@@ -3,14 +3,13 @@
 `numba.core.ir_utils.copy_propagate` (Numba 0.68) finds the copies that reach each block by a fixed-point
 iteration over the blocks, and deep-copies its {label: set of (name, name)} map at every round to test
 convergence. Its sets hold tuples of strings, which are immutable, so a copy of each set is the same map;
-the deep copy, though, walks every tuple of every set. On the step modules' pair and wall passes (a
-prange body of ~1,000 blocks after the inlining of their helpers) the parfor passes call it ~300 times
-per module (measured: deepcopy under copy_propagate was 16 of 85 s of a profiled compile of dam_break_2d's
-step module). `copy_propagate` below is Numba's with `copy.deepcopy(out_copies)` replaced by a copy of
-each set; the analysis, and so the IR and the machine code, are unchanged
-(tests/test_numba_compile.py compares the two on the IR of the step's passes). Measured (this host, one
-process each, fresh cache): dam_break_2d's step module took 39.5 s of CPU to compile, 6.22 s of it in
-copy_propagate's 60 calls; with the patch 31.8 s, 0.73 s in copy_propagate.
+the deep copy, though, walks every tuple of every set, at every round. On the step modules' pair and wall
+passes (large prange bodies once their helpers are inlined) that is slow: measured on
+dam_break_2d's step module (one process each, fresh cache), 39.5 s of CPU to compile, 6.22 s of it in
+copy_propagate's 60 calls; with the copy below 31.8 s, 0.73 s in copy_propagate. `copy_propagate` below is
+Numba's with `copy.deepcopy(out_copies)` replaced by a copy of each set; the analysis, and so the IR and the
+machine code, are unchanged: tests/test_numba_compile.py runs both on every call of a prange loop's compile,
+and both ran side by side on all 199 calls of dam_break_2d's and droplet_2d's step modules: all equal.
 
 `install()` patches only the Numba source it was written against (its SHA-256 below); any other Numba keeps
 its own copy_propagate, which gives the same result more slowly.
