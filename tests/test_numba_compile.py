@@ -53,6 +53,7 @@ def test_same_copies_as_numbas_on_a_parallel_loop():
         calls.append((theirs == ours, any(theirs[1].values())))
         return ours
 
+    before = ir_utils.copy_propagate, parfor.copy_propagate
     ir_utils.copy_propagate = parfor.copy_propagate = both
     try:
         f = njit(parallel=True)(_loop)
@@ -60,7 +61,7 @@ def test_same_copies_as_numbas_on_a_parallel_loop():
         out = np.zeros_like(x)
         f(x, out, 0.05)
     finally:
-        ir_utils.copy_propagate = parfor.copy_propagate = numba_compile.copy_propagate
+        ir_utils.copy_propagate, parfor.copy_propagate = before
     assert calls and all(same for same, _ in calls), calls
     assert any(found for _, found in calls)  # copies were there to propagate
     assert out[10] > 1.0  # itself and its neighbours within h
