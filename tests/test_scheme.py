@@ -43,11 +43,11 @@ def test_a_pass_holds_only_the_constants_it_reads_and_is_shared():
         assert f"def {name}(" not in step
 
 
-def test_the_modules_import_and_name_their_passes(tmp_path, monkeypatch):
-    """Each pass module runs on its own (nothing it reads is left out): imported, every pass is a dispatcher."""
-    monkeypatch.setenv("SPH_CACHE_DIR", str(tmp_path))
-    scene = load_scene("cases/droplet_2d.toml")
-    mod = scheme.build_step(scene)
-    for name in ("pair_rates", "wall_extrapolation", "colour_finish", "surface_forces", "evaluate_all"):
-        assert hasattr(getattr(mod, name), "py_func"), name
-    assert len(list(tmp_path.glob("sph_pass_*.py"))) >= 5 and len(list(tmp_path.glob("sph_step_*.py"))) == 1
+def test_the_modules_import_and_name_their_passes():
+    """Each pass module runs on its own (nothing it reads is left out): imported, its pass is a dispatcher
+    of that module, which the step module (the one evaluate_all and the time loop are compiled in) holds."""
+    mod = scheme.build_step(load_scene("cases/droplet_2d.toml"))
+    for name in ("pair_rates", "wall_extrapolation", "colour_finish", "surface_forces"):
+        assert getattr(mod, name).py_func.__module__.startswith("sph_pass_"), name
+    for name in scheme.LOOP:
+        assert getattr(mod, name).py_func.__module__ == mod.__name__
