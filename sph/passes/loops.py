@@ -32,7 +32,12 @@ def NAME(ARGS):
     ns = strips.shape[0] - 1
     # @views
     # @setup
-    scratch = np.zeros((ns, NSCR), dtype=np.int64)  # per strip: x windows and the current run (_frun, _window)
+    # per strip: x windows and the current run (_frun, _window); zeroed in a serial loop, as np.zeros here
+    # would be a parallel region of its own at each call (Numba makes it a parfor; NUMBA_DEBUG_ARRAY_OPT_STATS=1)
+    scratch = np.empty((ns, NSCR), dtype=np.int64)
+    for s_ in range(ns):
+        for k_ in range(NSCR):
+            scratch[s_, k_] = 0
     # strips handed out one at a time (Numba's default gives each thread an equal share of them, in order:
     # with the fluid in the bottom rows the first thread had every fluid strip); the sums do not change,
     # as a phase's strips write to disjoint particles
