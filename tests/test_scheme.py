@@ -12,8 +12,7 @@ def _modules(path, overrides=None):
     step, own = scheme._split(src)
     by_pass = {}
     for key, text in own:
-        name = next(n.name for n in ast.parse(text).body
-                    if isinstance(n, ast.FunctionDef) and any("cache" in ast.unparse(d) for d in n.decorator_list))
+        name = next(st.cached for st in scheme._statements(text) if st.cached)
         by_pass[name] = (key, text)
     return step, by_pass
 
