@@ -175,6 +175,12 @@ def chunksize(typingctx, n):
     return types.intp(n), codegen
 
 
+if numba.config.DISABLE_JIT:  # NUMBA_DISABLE_JIT=1 (Python debugging, the CUDA simulator's CPU reference)
+    def chunksize(n):
+        """Python: the chunk size is the threading layer's (no parallel loops run)."""
+        return 0
+
+
 @njit(cache=True)
 def strips(start, ncell, dim, periodic_slow, target):
     """Cell boundaries of about `target` strips of whole rows of the slowest axis (y in 2D, z in 3D) with

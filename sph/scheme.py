@@ -26,6 +26,8 @@ import sys
 from pathlib import Path
 from typing import NamedTuple
 
+import numba
+
 from . import kernels, models, numba_compile
 from .models import config, params  # noqa: F401  (the step's constants and parameter vector)
 from .passes.evaluate import evaluate_source
@@ -58,8 +60,10 @@ def _term_imports():
     lines = []
     for info in sorted(pkgutil.iter_modules([str(TERMS_DIR)]), key=lambda m: m.name):
         mod = importlib.import_module(f"sph.terms.{info.name}")
+        # a compiled function's py_func; under NUMBA_DISABLE_JIT=1 njit returns the function itself
         names = [n for n, v in vars(mod).items()
-                 if (getattr(getattr(v, "py_func", None), "__module__", None) == mod.__name__)
+                 if (getattr(getattr(v, "py_func", v if numba.config.DISABLE_JIT else None), "__module__", None)
+                     == mod.__name__)
                  or (n.isupper() and isinstance(v, (int, float)))]
         if names:
             lines.append(f"from sph.terms.{info.name} import {', '.join(sorted(names))}")

@@ -6,6 +6,12 @@ subprocess: it must be set before numba imports) against the CPU path, step by s
 (exit 2). With a GPU: the same comparison on the device itself. The simulator is slow (a Python thread
 per CUDA thread): the scenes have tens of fluid particles beside their walls, and the 3D scene runs
 30 steps, not 100 (100 take about 100 s more on one core).
+
+In the simulator the CPU path runs as Python too (NUMBA_DISABLE_JIT=1): the same source that the compiled
+passes are made from, without compiling a step module for each of the 7 scenes (on a 2-core host, from a
+fresh cache, this file took 595 s with them compiled and ~180 s without; the device path differs from either
+by ~1e-15). The compiled CPU path is checked elsewhere (test_golden.py against stored results,
+test_time_loop.py its loop against the stage functions); on a GPU the comparison is against it.
 """
 import importlib.util
 import json
@@ -39,9 +45,10 @@ GPU = _gpu()
 def _selfcheck(*args, simulator=True):
     env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
     if simulator:
-        env["NUMBA_ENABLE_CUDASIM"] = "1"
+        env.update(NUMBA_ENABLE_CUDASIM="1", NUMBA_DISABLE_JIT="1")
     else:
         env.pop("NUMBA_ENABLE_CUDASIM", None)
+        env.pop("NUMBA_DISABLE_JIT", None)
     r = subprocess.run([sys.executable, "-m", "sph.cuda.selfcheck", *args], cwd=REPO, env=env,
                        capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr[-4000:]
@@ -118,7 +125,7 @@ print(json.dumps({"status": [ref["status"], res["status"]], "steps": [ref["steps
 def test_simulator_run_scene_outputs_and_resume(tmp_path):
     """sph.run on the device path (simulator): the outputs of a CPU run, checkpoints, and a run stopped
     after its checkpoint at step 10 and resumed from it ends bit for bit where the uninterrupted one does."""
-    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "NUMBA_ENABLE_CUDASIM": "1"}
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "NUMBA_ENABLE_CUDASIM": "1", "NUMBA_DISABLE_JIT": "1"}
     r = subprocess.run([sys.executable, "-c", RESUME, str(tmp_path)], cwd=REPO, env=env, capture_output=True,
                        text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-4000:]
