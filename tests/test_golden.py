@@ -89,3 +89,19 @@ def test_threads_do_not_change_numbers(threads):
     finally:
         numba.set_num_threads(old)
     _compare(sim, gold, "step1")
+
+
+def test_python_path_gives_the_golden_numbers():
+    """Run as Python (NUMBA_DISABLE_JIT=1, in a subprocess: it must be set before numba imports), the same
+    passes give the golden numbers too, to the same 1e-12: tests/test_cuda.py checks the device kernels in
+    the CUDA simulator against this Python path of the CPU solver. The 2D scenes only: tank3d takes ~50 s as
+    Python."""
+    import os
+    import subprocess
+
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-k", "not tank3d",
+                        f"{__file__}::test_same_numbers_as_golden"], cwd=Path(__file__).parents[1], env=env,
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-2000:]
+    assert "4 passed" in r.stdout, r.stdout[-2000:]
