@@ -1,4 +1,4 @@
-"""Faster compiles of the step modules, with the same machine code: a patch of one Numba function.
+"""Faster compiles of the step modules, with the same machine code: patches of two Numba functions.
 
 `numba.core.ir_utils.copy_propagate` (Numba 0.68) finds the copies that reach each block by a fixed-point
 iteration over the blocks, and deep-copies its {label: set of (name, name)} map at every round to test
@@ -11,18 +11,37 @@ Numba's with `copy.deepcopy(out_copies)` replaced by a copy of each set; the ana
 machine code, are unchanged: tests/test_numba_compile.py runs both on every call of a prange loop's compile,
 and both ran side by side on all 199 calls of dam_break_2d's and droplet_2d's step modules: all equal.
 
-`install()` patches only the Numba source it was written against (its SHA-256 below); any other Numba keeps
-its own copy_propagate, which gives the same result more slowly.
+The second patch is of `InlineWorker.inline_function`, which inlines each call of an `inline="always"`
+function (the passes' helpers, kernels and terms: ~200 calls in a pair pass). It runs the callee's untyped
+pipeline, which makes a fresh IR, and then Numba's `inline_ir` deep-copies that IR twice: a copy to mutate, and
+an "original" that its callers (InlineInlinables) throw away. Each copy is made block by block, so each block
+gets its own deep copy of the whole scope (every variable of the callee). `_inline_fresh_ir` is `inline_ir`
+without the two copies (the IR is its own: nobody else holds it), and returns None for the original. The IR
+that comes out is the same: the LLVM IR of every compiled function of the steps of dam_break_2d, dam_break_3d,
+droplet_2d and taylor_green_2d was equal with and without it, symbol names aside (PYTHONHASHSEED=0 for both:
+string hashing orders some of Numba's sets, which changes the order of a parallel loop's arguments between
+processes). Their step modules from a fresh cache, 1 thread, CPU s (Numba's -> this): 23.3 -> 20.3,
+23.2 -> 20.2, 35.3 -> 30.3, 34.9 -> 29.9.
+
+`install()` patches only the Numba sources it was written against (their SHA-256 below); any other Numba keeps
+its own functions, which give the same result more slowly.
 """
 import hashlib
 import inspect
 
-from numba.core import config, ir_utils
+from numba.core import config, inline_closurecall, ir, ir_utils
+from numba.core.inline_closurecall import (_add_definitions, _created_inlined_var_name, _debug_dump,
+                                           _get_all_scopes, _get_callee_args, _replace_args_with,
+                                           _replace_returns, add_offset_to_labels, find_topo_order,
+                                           next_label, replace_vars, simplify_CFG)
 from numba.core.ir_utils import compute_cfg_from_blocks, init_copy_propagate_data
 
 _numba_copy_propagate = ir_utils.copy_propagate
 # sha256 (16 hex digits) of inspect.getsource(numba.core.ir_utils.copy_propagate) in Numba 0.68.1
 NUMBA_SOURCE = "b607f90ff29db1ce"
+_numba_inline_function = inline_closurecall.InlineWorker.inline_function
+# the same of InlineWorker.inline_ir and InlineWorker.inline_function
+NUMBA_INLINE_SOURCES = ("26fd2b7600c9d929", "1b53f183258e659d")
 
 
 def _snapshot(copies):
@@ -53,16 +72,116 @@ def copy_propagate(blocks, typemap):
     return in_copies, out_copies
 
 
+def _inline_fresh_ir(self, caller_ir, block, i, callee_ir, callee_freevars, arg_typs=None):
+    """numba.core.inline_closurecall.InlineWorker.inline_ir (Numba 0.68.1) on a callee IR that is its own,
+    without its two copies of it; returns (None, callee_blocks, var_dict, new_blocks)."""
+    if self.validator is not None:
+        self.validator(callee_ir)
+    scope = block.scope
+    instr = block.body[i]
+    call_expr = instr.value
+    callee_blocks = callee_ir.blocks
+
+    # 1. relabel callee_ir by adding an offset
+    max_label = max(ir_utils._the_max_label.next(), max(caller_ir.blocks.keys()))
+    callee_blocks = add_offset_to_labels(callee_blocks, max_label + 1)
+    callee_blocks = simplify_CFG(callee_blocks)
+    callee_ir.blocks = callee_blocks
+    min_label = min(callee_blocks.keys())
+    max_label = max(callee_blocks.keys())
+    ir_utils._the_max_label.update(max_label)
+    self.debug_print("After relabel")
+    _debug_dump(callee_ir)
+
+    # 2. rename all local variables in callee_ir with new locals created in caller_ir
+    callee_scopes = _get_all_scopes(callee_blocks)
+    self.debug_print("callee_scopes = ", callee_scopes)
+    assert (len(callee_scopes) == 1)
+    callee_scope = callee_scopes[0]
+    var_dict = {}
+    for var in tuple(callee_scope.localvars._con.values()):
+        if not (var.name in callee_freevars):
+            inlined_name = _created_inlined_var_name(callee_ir.func_id.unique_name, var.name)
+            new_var = scope.redefine(inlined_name, loc=var.loc)
+            callee_scope.redefine(inlined_name, loc=var.loc)
+            var_dict[var.name] = new_var
+    self.debug_print("var_dict = ", var_dict)
+    replace_vars(callee_blocks, var_dict)
+    self.debug_print("After local var rename")
+    _debug_dump(callee_ir)
+
+    # 3. replace formal parameters with actual arguments
+    callee_func = callee_ir.func_id.func
+    args = _get_callee_args(call_expr, callee_func, block.body[i].loc, caller_ir)
+
+    # 4. Update typemap
+    if self._permit_update_type_and_call_maps:
+        if arg_typs is None:
+            raise TypeError('arg_typs should have a value not None')
+        self.update_type_and_call_maps(callee_ir, arg_typs)
+        callee_blocks = callee_ir.blocks
+
+    self.debug_print("After arguments rename: ")
+    _debug_dump(callee_ir)
+
+    _replace_args_with(callee_blocks, args)
+    # 5. split caller blocks into two
+    new_blocks = []
+    new_block = ir.Block(scope, block.loc)
+    new_block.body = block.body[i + 1:]
+    new_label = next_label()
+    caller_ir.blocks[new_label] = new_block
+    new_blocks.append((new_label, new_block))
+    block.body = block.body[:i]
+    block.body.append(ir.Jump(min_label, instr.loc))
+
+    # 6. replace Return with assignment to LHS
+    topo_order = find_topo_order(callee_blocks)
+    _replace_returns(callee_blocks, instr.target, new_label)
+    if (instr.target.name in caller_ir._definitions
+            and call_expr in caller_ir._definitions[instr.target.name]):
+        caller_ir._definitions[instr.target.name].remove(call_expr)
+
+    # 7. insert all new blocks, and add back definitions
+    for label in topo_order:
+        block = callee_blocks[label]
+        block.scope = scope
+        _add_definitions(caller_ir, block)
+        caller_ir.blocks[label] = block
+        new_blocks.append((label, block))
+    self.debug_print("After merge in")
+    _debug_dump(caller_ir)
+    return None, callee_blocks, var_dict, new_blocks
+
+
+def inline_function(self, caller_ir, block, i, function, arg_typs=None):
+    """InlineWorker.inline_function: the callee's untyped passes (a fresh IR), inlined without copying it."""
+    callee_ir = self.run_untyped_passes(function)
+    freevars = function.__code__.co_freevars
+    return _inline_fresh_ir(self, caller_ir, block, i, callee_ir, freevars, arg_typs=arg_typs)
+
+
+def _source_hash(f):
+    return hashlib.sha256(inspect.getsource(f).encode()).hexdigest()[:16]
+
+
 def install():
-    """Put copy_propagate in place of Numba's where Numba looks it up (ir_utils and the parfor passes), if
-    Numba's is the one it was written from; True when installed."""
+    """Put copy_propagate in place of Numba's where Numba looks it up (ir_utils and the parfor passes), and
+    inline_function in place of InlineWorker's, each where Numba's is the one it was written from; True when
+    both are installed."""
     from numba.parfors import parfor
 
-    if ir_utils.copy_propagate is copy_propagate:
-        return True
-    src = inspect.getsource(_numba_copy_propagate)
-    if hashlib.sha256(src.encode()).hexdigest()[:16] != NUMBA_SOURCE:
-        return False
-    ir_utils.copy_propagate = copy_propagate
-    parfor.copy_propagate = copy_propagate
-    return True
+    worker = inline_closurecall.InlineWorker
+    done = True
+    if ir_utils.copy_propagate is not copy_propagate:
+        if _source_hash(_numba_copy_propagate) == NUMBA_SOURCE:
+            ir_utils.copy_propagate = copy_propagate
+            parfor.copy_propagate = copy_propagate
+        else:
+            done = False
+    if worker.inline_function is not inline_function:
+        if (_source_hash(worker.inline_ir), _source_hash(_numba_inline_function)) == NUMBA_INLINE_SOURCES:
+            worker.inline_function = inline_function
+        else:
+            done = False
+    return done
