@@ -1,5 +1,6 @@
 """The device path against the CPU path, step by step, on small scenes (tests/test_cuda.py runs it in
-Numba's CUDA simulator; on a GPU machine `python -m sph.cuda.selfcheck` runs it on the GPU).
+Numba's CUDA simulator, with NUMBA_DISABLE_JIT=1: the CPU path as Python, nothing compiled; on a GPU machine
+`python -m sph.cuda.selfcheck` runs it on the GPU against the compiled CPU path).
 
 `compare(scene, steps)` advances a CPU Simulation and a CudaSimulation from the same particles and
 returns, after each step listed, the largest difference of each field over the particles (matched by
