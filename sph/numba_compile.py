@@ -29,17 +29,14 @@ its own functions, which give the same result more slowly.
 import hashlib
 import inspect
 
-from numba.core import config, inline_closurecall, ir, ir_utils
-from numba.core.inline_closurecall import (_add_definitions, _created_inlined_var_name, _debug_dump,
-                                           _get_all_scopes, _get_callee_args, _replace_args_with,
-                                           _replace_returns, add_offset_to_labels, find_topo_order,
-                                           next_label, replace_vars, simplify_CFG)
+from numba.core import config, ir, ir_utils
+from numba.core import inline_closurecall as icc  # its helpers by name at call time: only the checked Numba runs them
 from numba.core.ir_utils import compute_cfg_from_blocks, init_copy_propagate_data
 
 _numba_copy_propagate = ir_utils.copy_propagate
 # sha256 (16 hex digits) of inspect.getsource(numba.core.ir_utils.copy_propagate) in Numba 0.68.1
 NUMBA_SOURCE = "b607f90ff29db1ce"
-_numba_inline_function = inline_closurecall.InlineWorker.inline_function
+_numba_inline_function = icc.InlineWorker.inline_function
 # the same of InlineWorker.inline_ir and InlineWorker.inline_function
 NUMBA_INLINE_SOURCES = ("26fd2b7600c9d929", "1b53f183258e659d")
 
@@ -84,35 +81,35 @@ def _inline_fresh_ir(self, caller_ir, block, i, callee_ir, callee_freevars, arg_
 
     # 1. relabel callee_ir by adding an offset
     max_label = max(ir_utils._the_max_label.next(), max(caller_ir.blocks.keys()))
-    callee_blocks = add_offset_to_labels(callee_blocks, max_label + 1)
-    callee_blocks = simplify_CFG(callee_blocks)
+    callee_blocks = icc.add_offset_to_labels(callee_blocks, max_label + 1)
+    callee_blocks = icc.simplify_CFG(callee_blocks)
     callee_ir.blocks = callee_blocks
     min_label = min(callee_blocks.keys())
     max_label = max(callee_blocks.keys())
     ir_utils._the_max_label.update(max_label)
     self.debug_print("After relabel")
-    _debug_dump(callee_ir)
+    icc._debug_dump(callee_ir)
 
     # 2. rename all local variables in callee_ir with new locals created in caller_ir
-    callee_scopes = _get_all_scopes(callee_blocks)
+    callee_scopes = icc._get_all_scopes(callee_blocks)
     self.debug_print("callee_scopes = ", callee_scopes)
     assert (len(callee_scopes) == 1)
     callee_scope = callee_scopes[0]
     var_dict = {}
     for var in tuple(callee_scope.localvars._con.values()):
         if not (var.name in callee_freevars):
-            inlined_name = _created_inlined_var_name(callee_ir.func_id.unique_name, var.name)
+            inlined_name = icc._created_inlined_var_name(callee_ir.func_id.unique_name, var.name)
             new_var = scope.redefine(inlined_name, loc=var.loc)
             callee_scope.redefine(inlined_name, loc=var.loc)
             var_dict[var.name] = new_var
     self.debug_print("var_dict = ", var_dict)
-    replace_vars(callee_blocks, var_dict)
+    icc.replace_vars(callee_blocks, var_dict)
     self.debug_print("After local var rename")
-    _debug_dump(callee_ir)
+    icc._debug_dump(callee_ir)
 
     # 3. replace formal parameters with actual arguments
     callee_func = callee_ir.func_id.func
-    args = _get_callee_args(call_expr, callee_func, block.body[i].loc, caller_ir)
+    args = icc._get_callee_args(call_expr, callee_func, block.body[i].loc, caller_ir)
 
     # 4. Update typemap
     if self._permit_update_type_and_call_maps:
@@ -122,22 +119,22 @@ def _inline_fresh_ir(self, caller_ir, block, i, callee_ir, callee_freevars, arg_
         callee_blocks = callee_ir.blocks
 
     self.debug_print("After arguments rename: ")
-    _debug_dump(callee_ir)
+    icc._debug_dump(callee_ir)
 
-    _replace_args_with(callee_blocks, args)
+    icc._replace_args_with(callee_blocks, args)
     # 5. split caller blocks into two
     new_blocks = []
     new_block = ir.Block(scope, block.loc)
     new_block.body = block.body[i + 1:]
-    new_label = next_label()
+    new_label = icc.next_label()
     caller_ir.blocks[new_label] = new_block
     new_blocks.append((new_label, new_block))
     block.body = block.body[:i]
     block.body.append(ir.Jump(min_label, instr.loc))
 
     # 6. replace Return with assignment to LHS
-    topo_order = find_topo_order(callee_blocks)
-    _replace_returns(callee_blocks, instr.target, new_label)
+    topo_order = icc.find_topo_order(callee_blocks)
+    icc._replace_returns(callee_blocks, instr.target, new_label)
     if (instr.target.name in caller_ir._definitions
             and call_expr in caller_ir._definitions[instr.target.name]):
         caller_ir._definitions[instr.target.name].remove(call_expr)
@@ -146,11 +143,11 @@ def _inline_fresh_ir(self, caller_ir, block, i, callee_ir, callee_freevars, arg_
     for label in topo_order:
         block = callee_blocks[label]
         block.scope = scope
-        _add_definitions(caller_ir, block)
+        icc._add_definitions(caller_ir, block)
         caller_ir.blocks[label] = block
         new_blocks.append((label, block))
     self.debug_print("After merge in")
-    _debug_dump(caller_ir)
+    icc._debug_dump(caller_ir)
     return None, callee_blocks, var_dict, new_blocks
 
 
@@ -171,7 +168,7 @@ def install():
     both are installed."""
     from numba.parfors import parfor
 
-    worker = inline_closurecall.InlineWorker
+    worker = icc.InlineWorker
     done = True
     if ir_utils.copy_propagate is not copy_propagate:
         if _source_hash(_numba_copy_propagate) == NUMBA_SOURCE:
