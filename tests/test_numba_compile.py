@@ -82,7 +82,8 @@ def _loop_nested(x, out, h):
 
 
 def _llvm(pyfunc, x, out):
-    """Normalised LLVM IR of a fresh parallel compile of pyfunc (symbol names and addresses left out)."""
+    """Normalised LLVM IR of a fresh parallel compile of pyfunc: the instructions, their types, flags and
+    constants, without the names (symbols, values, labels) and addresses that counters and ids give."""
     import re
 
     f = njit(parallel=True)(pyfunc)
@@ -91,6 +92,9 @@ def _llvm(pyfunc, x, out):
     text = re.sub(r"_ZN[0-9A-Za-z_$.]+", "SYM", text)
     text = re.sub(r"0x[0-9a-fA-F]+", "ADDR", text)
     text = re.sub(r"\bB\d+", "B", text)  # block labels: a global counter of Numba's, so the same code's differ
+    text = re.sub(r";.*", "", text)  # comments (their column follows the labels' length)
+    text = re.sub(r'%"[^"]*"|%[\w.$-]+', "%v", text)  # value names: Numba's and LLVM's counters
+    text = re.sub(r"[ \t]+", " ", text)
     return re.sub(r'"[^"\n]*"|\[\d+ x i8\]', "S", text)
 
 
