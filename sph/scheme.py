@@ -55,16 +55,20 @@ def cache_dir():
     return d
 
 
+def _compiled_in(v, mod):
+    """Whether v is a compiled function defined in module mod (under NUMBA_DISABLE_JIT=1 njit returns the
+    function itself, which has no py_func)."""
+    f = getattr(v, "py_func", v if numba.config.DISABLE_JIT else None)
+    return getattr(f, "__module__", None) == mod.__name__
+
+
 def _term_imports():
     """`from sph.terms.X import ...` lines: every function and constant of the model modules."""
     lines = []
     for info in sorted(pkgutil.iter_modules([str(TERMS_DIR)]), key=lambda m: m.name):
         mod = importlib.import_module(f"sph.terms.{info.name}")
-        # a compiled function's py_func; under NUMBA_DISABLE_JIT=1 njit returns the function itself
         names = [n for n, v in vars(mod).items()
-                 if (getattr(getattr(v, "py_func", v if numba.config.DISABLE_JIT else None), "__module__", None)
-                     == mod.__name__)
-                 or (n.isupper() and isinstance(v, (int, float)))]
+                 if _compiled_in(v, mod) or (n.isupper() and isinstance(v, (int, float)))]
         if names:
             lines.append(f"from sph.terms.{info.name} import {', '.join(sorted(names))}")
     return lines

@@ -28,6 +28,8 @@ needs_numba_cuda = pytest.mark.skipif(not HAVE_NUMBA_CUDA, reason="numba-cuda is
                                       "extra): the CUDA path is NOT tested")
 FIELDS = ("pos", "vel", "rho", "p", "acc", "drho", "dt")
 TOL = 1e-10  # max_i |x_gpu - x_cpu| / max_i |x_cpu| per field (float64 round-off, grown over the steps)
+# the simulator's subprocesses: one thread, the device kernels simulated, the CPU path as Python (module docstring)
+SIMULATOR = {"NUMBA_NUM_THREADS": "1", "NUMBA_ENABLE_CUDASIM": "1", "NUMBA_DISABLE_JIT": "1"}
 
 
 def _gpu():
@@ -43,12 +45,11 @@ GPU = _gpu()
 
 
 def _selfcheck(*args, simulator=True):
-    env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
     if simulator:
-        env.update(NUMBA_ENABLE_CUDASIM="1", NUMBA_DISABLE_JIT="1")
+        env = {**os.environ, **SIMULATOR}
     else:
-        env.pop("NUMBA_ENABLE_CUDASIM", None)
-        env.pop("NUMBA_DISABLE_JIT", None)
+        env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_ENABLE_CUDASIM", "NUMBA_DISABLE_JIT")}
+        env["NUMBA_NUM_THREADS"] = "1"
     r = subprocess.run([sys.executable, "-m", "sph.cuda.selfcheck", *args], cwd=REPO, env=env,
                        capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr[-4000:]
@@ -125,9 +126,8 @@ print(json.dumps({"status": [ref["status"], res["status"]], "steps": [ref["steps
 def test_simulator_run_scene_outputs_and_resume(tmp_path):
     """sph.run on the device path (simulator): the outputs of a CPU run, checkpoints, and a run stopped
     after its checkpoint at step 10 and resumed from it ends bit for bit where the uninterrupted one does."""
-    env = {**os.environ, "NUMBA_NUM_THREADS": "1", "NUMBA_ENABLE_CUDASIM": "1", "NUMBA_DISABLE_JIT": "1"}
-    r = subprocess.run([sys.executable, "-c", RESUME, str(tmp_path)], cwd=REPO, env=env, capture_output=True,
-                       text=True, timeout=600)
+    r = subprocess.run([sys.executable, "-c", RESUME, str(tmp_path)], cwd=REPO, env={**os.environ, **SIMULATOR},
+                       capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-4000:]
     res = json.loads(r.stdout.strip().splitlines()[-1])
     assert res["type"] == "CudaSimulation" and res["status"] == ["ok", "ok"] and res["resumed_from"] == 10

@@ -8,6 +8,8 @@ against ...131e-4, the fields within tolerance); the wall particles' p, rho and 
 their own scale, so a wall error is not hidden by the fluid's. The arrays were made from the frozen
 pre-optimisation solver (tests/golden/make_golden.py says how, and when to regenerate them).
 """
+import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -96,12 +98,9 @@ def test_python_path_gives_the_golden_numbers():
     passes give the golden numbers too, to the same 1e-12: tests/test_cuda.py checks the device kernels in
     the CUDA simulator against this Python path of the CPU solver. The 2D scenes only: tank3d takes ~50 s as
     Python."""
-    import os
-    import subprocess
-
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
     r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-k", "not tank3d",
                         f"{__file__}::test_same_numbers_as_golden"], cwd=Path(__file__).parents[1], env=env,
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-2000:]
-    assert "4 passed" in r.stdout, r.stdout[-2000:]
+    assert f"{sum(name != 'tank3d' for name in SCENES)} passed" in r.stdout, r.stdout[-2000:]

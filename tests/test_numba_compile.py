@@ -1,4 +1,6 @@
 """sph/numba_compile.py: the patched copy propagation gives Numba's own result on the IR of a parallel loop."""
+import re
+
 import numpy as np
 import pytest
 from numba import njit, prange
@@ -84,8 +86,6 @@ def _loop_nested(x, out, h):
 def _llvm(pyfunc, x, out):
     """Normalised LLVM IR of a fresh parallel compile of pyfunc: the instructions, their types, flags and
     constants, without the names (symbols, values, labels) and addresses that counters and ids give."""
-    import re
-
     f = njit(parallel=True)(pyfunc)
     f(x, out, 0.05)
     text = f.inspect_llvm(f.signatures[0])
