@@ -83,7 +83,7 @@ def _candidates(sim):
     pair_run, JR, NSCR = sim.mod._pair_run, sim.mod.JR, sim.mod.NSCR
 
     @njit
-    def count(px, start, ncell, wx):
+    def count(px, py, start, lo, cell, ncell, L, H, wx):
         tot = 0
         runs = 0
         nx = ncell[0]
@@ -94,12 +94,13 @@ def _candidates(sim):
             ws[:] = 0
             for i in range(start[c], start[c + 1]):
                 for row in range(2):
-                    pair_run(row, 0, i, c, cx, cy, 0, start, ncell, px[i], wx, px, ws, 0)
+                    pair_run(row, 0, i, c, cx, cy, 0, start, ncell, px[i], py[i], 0.0, lo, cell, L, H, wx, px, ws, 0)
                     tot += ws[0, JR + 1] - ws[0, JR]
                     runs += ws[0, JR + 1] > ws[0, JR]
         return tot, runs
 
-    return count(sim.P.pos[0], sim.start, sim.grid.ncell, sim.x_window())
+    G = sim.grid
+    return count(sim.P.pos[0], sim.P.pos[1], sim.start, G.lo, G.cell, G.ncell, G.length, sim.cells.H, sim.x_window())
 
 
 def _prepared(scene, particles=None):

@@ -18,7 +18,7 @@ j. nsum, ssum are 0 on entry; colour_finish turns the sums into normals, weights
 CLASHES = ("vi", "vj", "ax", "ay", "az", "bx", "by", "bz", "gi", "gj", "fs")
 PIECES = {
     "loop": "pair",
-    "args": "pos, mass, irho, fl, start, ncell, strips, prm, wx, nsum, ssum",
+    "args": "pos, mass, irho, fl, start, glo, gcell, ncell, strips, prm, wx, nsum, ssum",
     "doc": DOC,
     "views": (("nsx", "nsy", "nsz", "nsum"), ("ssx", "ssy", "ssz", "ssum")),
     "setup": '''

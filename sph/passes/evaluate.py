@@ -17,7 +17,7 @@ GRID = "glo, gcell, gncell, glength, gperiodic"
 _LISTS = "start, glo, gcell, gncell, pos_ref, wx, nbs, nbl, nbf"  # the cells as the gather passes take them
 # (the pass that must be in the scene, "!pass" that must not, a tuple of passes of which one must, or
 # None; the stage of sph.bench's profile; the statements)
-_PAIR_RATES = ("pos, vel, rho, prr, irho, mass, fl, start, fstart, gncell, strips, prm, wx, grho, cvis, vel_prev, "
+_PAIR_RATES = ("pos, vel, rho, prr, irho, mass, fl, start, fstart, glo, gcell, gncell, strips, prm, wx, grho, cvis, vel_prev, "
                "accb, acc, drho")
 GATHERS = ("density_summation", "density_gradient", "viscosity_moment", "surface_forces")
 CALLS = (

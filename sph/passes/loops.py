@@ -101,7 +101,7 @@ r2 = dx * dx + dy * dy + dz * dz
 # run kinds: (the run, the candidate loop with its body). "window": the x windows of the pair passes,
 # every candidate with F_ij (0 beyond the support); "all": the whole runs, the body tests |r_ij| < H itself.
 RUNS = {
-    "window": ("_pair_run(row, sx, i, c, cx, cy, cz, start, ncell, xi, wx, px, scratch, s)", '''
+    "window": ("_pair_run(row, sx, i, c, cx, cy, cz, start, ncell, xi, yi, zi, glo, gcell, L, H, wx, px, scratch, s)", '''
 for jj in range(j1 - j0):
     # an unsigned index: no negative-index wrap, so the loads and the updates
     # of j are contiguous and the loop vectorises

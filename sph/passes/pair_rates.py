@@ -37,12 +37,19 @@ Cost (sph.bench, 100k fluid particles in 2D, h = 1.3 dx: 10 pairs per particle, 
 runs): ~50 vector instructions per 4 candidates at ~2 per cycle, 2.6 ns per candidate on one thread,
 plus ~1.5 ms of window and loop set-up per 100k particles. What limits it: 45 % of the candidates are
 neighbours (the x windows are 2H wide over rows of (1 + SKIN) H), and sqrt and the viscosity's
-division are not (measured: removing either changes nothing).
+division are not (measured: removing either changes nothing). The windows of the rows beyond i's cell
+row are cut to the support's chord there (sph/passes/pairs.py: _row_halfwidth): in 3D that is most
+(droplet_3d at R/dx 10: 160 -> 104 candidates per particle, 21 -> 32 % of them neighbours, this pass
+-16 % on one thread and -13 % on two); in 2D it saves 14 % of the candidates and as much time as it
+costs (dam_break_2d at a/dx 160: the same time, -3 % at 40; both versions in one process, alternated).
+LLVM vectorises the inner loop 4 wide and interleaves it 4 times, with a 4-wide epilogue that the runs of
+10-30 candidates mostly take; without the interleaving (PipelineTuningOptions.loop_interleaving) the pass
+is no faster (dam_break_2d at 160: +6 %).
 '''
 
 PIECES = {
     "loop": "pair",
-    "args": "pos, vel, rho, prr, irho, mass, fl, start, fstart, ncell, strips, prm, wx, grho, cvis, vtr, accb, acc, drho",
+    "args": "pos, vel, rho, prr, irho, mass, fl, start, fstart, glo, gcell, ncell, strips, prm, wx, grho, cvis, vtr, accb, acc, drho",
     "doc": DOC,
     # gxr, gyr, gzr: the renormalised density gradients (antuono_2010); cvis: viscosity_moment's c_i;
     # tx, ty, tz: the transport velocity u~ and abx, aby, abz: its background acceleration a_b (adami_2013)

@@ -1,5 +1,5 @@
 """The half-stencil runs and x windows of the pair-symmetric passes (a template pasted into each scene's
-step by sph.scheme; the loop itself: sph/passes/pair_loop.py).
+step by sph.scheme; the loop itself: sph/passes/loops.py, PAIR).
 """
 # ==== CONFIG (replaced by sph.scheme) ====
 from sph.passes._defaults import *  # noqa: F403
@@ -58,27 +58,80 @@ def _frun(row, sx, i, c, cx, cy, cz, start, ncell, ws, s):
 
 
 @njit(inline="always")
-def _window(row, xi, wx, px, ws, s):
-    """The candidates of run [j0, j1) = ws[s, JR], ws[s, JR + 1] of half-stencil row `row` that the pair pass
-    evaluates, x not periodic; written back to ws[s, JR], ws[s, JR + 1].
+def _row_halfwidth(row, yi, zi, cy, cz, glo, gcell, L, H, wx):
+    """Half-width of the x window of half-stencil row `row` (see _frun) for particle i at (yi, zi) in cell
+    row (cy, cz) of the last sort; -1.0 where the row's cells are beyond the support.
 
-    Rows were sorted by x at the last sort (sph.neighbours.sort_cells_by_x): keep the window
-    |x_j - x_i| < wx, wx = H + 2 (max displacement since), which holds every neighbour; i moves right
-    within its cell, so the ends move right too (ws[s, row], ws[s, NFROW + row]: this cell's ends per row, start
-    at 0). Then pad to a multiple of the vector width VW with candidates of the run outside the window:
-    they are beyond the support (F = 0, exact zeros) and the vector loop needs no scalar remainder (not
-    below i + 1 in row 0, which would count a pair twice)."""
+    Row 0 (i's own cell row): wx. The other rows lie beyond a face of i's cell row, d = the distance (y, z) of
+    i from them, less the largest displacement since the sort, disp = (wx - H) / 2 (their particles may have
+    moved that far out of their cells; i's own position is the current one, its offset in its cell taken by
+    the minimum image on periodic axes). A neighbour j of such a row has |x_j - x_i| < sqrt(H^2 - d^2), the
+    chord of the support at d: that, widened by 2 disp as wx is for the rows' x order (_window). In 2D the
+    row y+1 over cells (1 + SKIN) H high keeps on average ~70 % of the 2H window, in 3D the rows (y+1, z),
+    (y, z+1) as much and the diagonal ones (y +-1, z+1) ~40 %. A particle on a cell's edge, or one rounded
+    into the next cell by its sort (d < 1e-9 H), keeps the whole window."""
+    if row == 0:
+        return wx
+    disp = 0.5 * (wx - H)
+    oy = 1
+    oz = 0
+    if DIM == 3 and row > 1:
+        oy = row - 3
+        oz = 1
+    d2 = 0.0
+    if oy != 0:
+        e = min_image(yi - glo[1] - (cy + 0.5) * gcell[1], L[1], PY) + 0.5 * gcell[1]  # y_i above its cell's floor
+        d = (gcell[1] - e if oy > 0 else e) - disp - 1e-9 * H
+        if d > 0.0:
+            d2 += d * d
+    if DIM == 3 and oz != 0:
+        e = min_image(zi - glo[2] - (cz + 0.5) * gcell[2], L[2], PZ) + 0.5 * gcell[2]
+        d = gcell[2] - e - disp - 1e-9 * H
+        if d > 0.0:
+            d2 += d * d
+    if d2 >= H * H:
+        return -1.0
+    return math.sqrt(H * H - d2) + 2.0 * disp
+
+
+@njit(inline="always")
+def _window(row, xi, w, px, ws, s):
+    """The candidates of run [j0, j1) = ws[s, JR], ws[s, JR + 1] of half-stencil row `row` that the pair pass
+    evaluates, x not periodic; written back to ws[s, JR], ws[s, JR + 1]. w: the row's half-width
+    (_row_halfwidth; < 0: no candidates).
+
+    Rows were sorted by x at the last sort (sph.neighbours.sort_cells_by_x), and no particle has moved more
+    than disp since, so x_k <= x_m + 2 disp for k < m in a row: the window, from k0 the first with
+    x_k > x_i - w to the first k1 with x_k >= x_i + w, holds every j with |x_j - x_i| < w - 2 disp (which
+    holds every neighbour of the row). Its ends are walked from where they were for the previous particle of
+    the cell (ws[s, row], ws[s, NFROW + row], 0 at a new cell), forward or back: w varies from one particle to
+    the next, so the ends need not move right. Then pad to a multiple of the vector width VW with candidates
+    of the run outside the window: they are beyond the support (F = 0, exact zeros) and the vector loop
+    needs no scalar remainder (not below i + 1 in row 0, which would count a pair twice)."""
     j0 = ws[s, JR]
     j1 = ws[s, JR + 1]
+    if w < 0.0:
+        ws[s, JR + 1] = j0
+        return
     lo = j0
     if row > 0:
-        lo = max(ws[s, row], j0)
-        while lo < j1 and px[lo] <= xi - wx:
-            lo += 1
+        lo = min(max(ws[s, row], j0), j1)
+        t = xi - w
+        if lo > j0 and px[lo - 1] > t:
+            while lo > j0 and px[lo - 1] > t:
+                lo -= 1
+        else:
+            while lo < j1 and px[lo] <= t:
+                lo += 1
         ws[s, row] = lo
-    hi = max(ws[s, NFROW + row], lo)
-    while hi < j1 and px[hi] < xi + wx:
-        hi += 1
+    hi = min(max(ws[s, NFROW + row], lo), j1)
+    t = xi + w
+    if hi > lo and px[hi - 1] >= t:
+        while hi > lo and px[hi - 1] >= t:
+            hi -= 1
+    else:
+        while hi < j1 and px[hi] < t:
+            hi += 1
     ws[s, NFROW + row] = hi
     pad = (lo - hi) & (VW - 1)
     up = min(pad, j1 - hi)
@@ -88,12 +141,13 @@ def _window(row, xi, wx, px, ws, s):
 
 
 @njit(inline="always")
-def _pair_run(row, rx, i, c, cx, cy, cz, start, ncell, xi, wx, px, ws, s):
-    """The candidates [ws[s, JR], ws[s, JR + 1]) of run rx of half-stencil row `row` for particle i: _frun,
-    then (x not periodic) its x window, _window. The pair passes' inner loops run over them."""
+def _pair_run(row, rx, i, c, cx, cy, cz, start, ncell, xi, yi, zi, glo, gcell, L, H, wx, px, ws, s):
+    """The candidates [ws[s, JR], ws[s, JR + 1]) of run rx of half-stencil row `row` for particle i at
+    (xi, yi, zi): _frun, then (x not periodic) its x window, _window, of the row's _row_halfwidth. The pair
+    passes' inner loops run over them."""
     _frun(row, rx, i, c, cx, cy, cz, start, ncell, ws, s)
     if not PX:
-        _window(row, xi, wx, px, ws, s)
+        _window(row, xi, _row_halfwidth(row, yi, zi, cy, cz, glo, gcell, L, H, wx), px, ws, s)
 
 
 @njit(inline="always")
