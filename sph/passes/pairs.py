@@ -68,8 +68,9 @@ def _row_halfwidth(row, yi, zi, cy, cz, glo, gcell, L, H, wx):
     the minimum image on periodic axes). A neighbour j of such a row has |x_j - x_i| < sqrt(H^2 - d^2), the
     chord of the support at d: that, widened by 2 disp as wx is for the rows' x order (_window). In 2D the
     row y+1 over cells (1 + SKIN) H high keeps on average ~70 % of the 2H window, in 3D the rows (y+1, z),
-    (y, z+1) as much and the diagonal ones (y +-1, z+1) ~40 %. A particle on a cell's edge, or one rounded
-    into the next cell by its sort (d < 1e-9 H), keeps the whole window."""
+    (y, z+1) as much and the diagonal ones (y +-1, z+1) ~40 %. d is taken 1e-9 H smaller still, for a particle
+    that its sort's rounding put into the next cell; where d <= 0 (a particle at its cell's face) the row keeps
+    the whole window."""
     if row == 0:
         return wx
     disp = 0.5 * (wx - H)
