@@ -9,6 +9,12 @@ particle. csf_lsq_balanced acts on every fluid particle with 2 (2D) or 4 (3D) su
 fewest its curvature fit takes (the whole surface band), in the tangent basis of the smoothed normal of
 its surface neighbours, and adds sigma kappa_i g_i, g_i = sum_j m_j (1/rho_i^2 + 1/rho_j^2) grad W_ij
 (fluid and wall j): the pressure gradient's operator.
+csf_lsq and csf_lsq_balanced sum everything in one branch-free loop over i's neighbours, the least-squares
+sums in the global frame (projected on i's tangent basis after it), after a count of i's surface neighbours
+that lets the particles with too few for a fit skip it. Against two loops, the smoothed normal first and the
+sums in the tangent basis second (14f28e8), both in one process, alternated (droplet_3d at R/dx 10, 1 thread):
+3.63 -> 2.37 ms (-35 %); droplet_2d at R/dx 20: 0.15 ms, +10 % (its particles have fewer neighbours and a
+branch per surface neighbour costs less there than the terms it skips).
 '''
 
 PIECES = {
@@ -31,131 +37,172 @@ nh = _near(pos, xref, fl, i, OTHERS, buf, ws, start, lo, cell, ncell, L, H2, wx,
 nxi = nhat[0, i]
 nyi = nhat[1, i]
 nzi = nhat[2, i] if DIM == 3 else 0.0
-if ST == CSF_LSQ_BALANCED:
-    # the normal of i's surface neighbours, sum_j w_j f(q_ij) nhat_j (i included): below the surface row
-    # i's own colour gradient is small and its direction is lattice noise
-    nxi *= w_i
-    nyi *= w_i
-    nzi *= w_i
-    nsn = 0
+s = 0.0
+if ST == CSF_MORRIS_2000 or ST == COLOUR_FIELD_MUELLER_2003:
+    div = 0.0
+    shep = 0.0
+    lapc = 0.0
     for k in range(nh):
         j = buf[k]
-        w_j = wsurf[j]
-        if w_j > 0.0:
-            nsn += 1
-            dx, dy, dz, r2 = _sep(pos, i, j, L)
-            fq = w_j * W_F(math.sqrt(r2) / H)
-            nxi += fq * nhat[0, j]
-            nyi += fq * nhat[1, j]
-            if DIM == 3:
-                nzi += fq * nhat[2, j]
-    nn = math.sqrt(nxi * nxi + nyi * nyi + nzi * nzi)
-    if nn == 0.0 or nsn < (4 if DIM == 3 else 2):
-        continue  # no curvature fit (csf_lsq_curvature_2d / _3d: kappa = 0 below 2 / 4 surface neighbours)
-    nxi /= nn
-    nyi /= nn
-    nzi /= nn
-gbx = 0.0  # csf_lsq_balanced: g_i
-gby = 0.0
-gbz = 0.0
-div = 0.0
-shep = 0.0
-lapc = 0.0
-# csf_lsq: tangent basis of particle i and the least-squares sums of its surface neighbours
-t1x = -nyi
-t1y = nxi
-t1z = 0.0
-t2x = 0.0
-t2y = 0.0
-t2z = 0.0
-if (ST == CSF_LSQ or ST == CSF_LSQ_BALANCED) and DIM == 3:
-    if abs(nxi) < 0.9:
-        t1x, t1y, t1z = 1.0 - nxi * nxi, -nxi * nyi, -nxi * nzi
-    else:
-        t1x, t1y, t1z = -nyi * nxi, 1.0 - nyi * nyi, -nyi * nzi
-    tn = 1.0 / math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
-    t1x *= tn
-    t1y *= tn
-    t1z *= tn
-    t2x = nyi * t1z - nzi * t1y
-    t2y = nzi * t1x - nxi * t1z
-    t2z = nxi * t1y - nyi * t1x
-a11 = 0.0
-a12 = 0.0
-a22 = 0.0
-b11 = 0.0
-b12 = 0.0
-b21 = 0.0
-b22 = 0.0
-ns = w_i  # surface number density sum, self term f(0) = 1
-nsn = 0   # surface neighbours
-for k in range(nh):
-    j = buf[k]
-    dx, dy, dz, r2 = _sep(pos, i, j, L)
-    r = math.sqrt(r2)
-    q = r / H
-    mj = mass[j]
-    if ST == CSF_MORRIS_2000:
-        w_j = wsurf[j]
-        if w_j > 0.0:
-            Vj = w_j * mj * irho[j]
-            dnx = nhat[0, j] - nxi
-            dny = nhat[1, j] - nyi
-            dnz = nhat[2, j] - nzi if DIM == 3 else 0.0
-            div += Vj * _grad(r, q, cg, H) * (dnx * dx + dny * dy + dnz * dz)
-            shep += Vj * cw * W_F(q)
-    elif ST == COLOUR_FIELD_MUELLER_2003:
-        if fl[j] > 0.0:
+        dx, dy, dz, r2 = _sep(pos, i, j, L)
+        r = math.sqrt(r2)
+        q = r / H
+        mj = mass[j]
+        if ST == CSF_MORRIS_2000:
+            w_j = wsurf[j]
+            if w_j > 0.0:
+                Vj = w_j * mj * irho[j]
+                dnx = nhat[0, j] - nxi
+                dny = nhat[1, j] - nyi
+                dnz = nhat[2, j] - nzi if DIM == 3 else 0.0
+                div += Vj * _grad(r, q, cg, H) * (dnx * dx + dny * dy + dnz * dz)
+                shep += Vj * cw * W_F(q)
+        elif fl[j] > 0.0:
             lapc += mj * irho[j] * clw * (W_D2F(q) + (DIM - 1) * W_DF(q) / q)
-    elif ST == CSF_LSQ or ST == CSF_LSQ_BALANCED:
+    if ST == CSF_MORRIS_2000:
+        s = csf_morris_2000(div, shep, w_i, sigma, nmag[i], rho[i])
+    else:
+        s = colour_field_mueller_2003(lapc, w_i, sigma, rho[i])
+else:
+    # csf_lsq, csf_lsq_balanced: one loop over the neighbours, the least-squares sums in the global frame,
+    # A = sum_j wq_j r_ij r_ij^T and B = sum_j wq_j nhat_j r_ij^T (wq_j = w_j V_j f(q_ij), over the surface
+    # neighbours), projected on the tangent basis (t1, t2) of i's normal afterwards: a_kl = t_k.A.t_l and
+    # b_kl = -t_k.B.t_l are the sums of wq_j (r_ji.t_k)(r_ji.t_l) and wq_j ((nhat_j - nhat_i).t_k)(r_ji.t_l),
+    # as nhat_i.t_k = 0. So the smoothed normal of the balanced force, which the basis needs, is summed in
+    # the same loop.
+    gbx = 0.0  # csf_lsq_balanced: g_i
+    gby = 0.0
+    gbz = 0.0
+    if ST == CSF_LSQ_BALANCED:
+        # no curvature fit below 2 / 4 surface neighbours (csf_lsq_curvature_2d / _3d): counted first, so that
+        # the particles inside the drop skip the loop below
+        nsn = 0
+        for k in range(nh):
+            nsn += int(wsurf[buf[k]] > 0.0)
+        if nsn < (4 if DIM == 3 else 2):
+            continue
+        # the normal of i's surface neighbours, sum_j w_j f(q_ij) nhat_j (i included): below the surface row
+        # i's own colour gradient is small and its direction is lattice noise
+        nxi *= w_i
+        nyi *= w_i
+        nzi *= w_i
+    axx = 0.0
+    axy = 0.0
+    axz = 0.0
+    ayy = 0.0
+    ayz = 0.0
+    azz = 0.0
+    bxx = 0.0
+    bxy = 0.0
+    bxz = 0.0
+    byx = 0.0
+    byy = 0.0
+    byz = 0.0
+    bzx = 0.0
+    bzy = 0.0
+    bzz = 0.0
+    ns = w_i  # surface number density sum, self term f(0) = 1
+    nsn = 0   # surface neighbours
+    for k in range(nh):
+        j = buf[k]
+        dx, dy, dz, r2 = _sep(pos, i, j, L)
+        r = math.sqrt(r2)
+        q = r / H
+        mj = mass[j]
         if ST == CSF_LSQ_BALANCED:
             gb = _grad(r, q, cg, H) * mj * (irho[i] * irho[i] + irho[j] * irho[j])
             gbx += gb * dx
             gby += gb * dy
             gbz += gb * dz
         w_j = wsurf[j]
-        if w_j > 0.0:
-            fq = W_F(q)
-            ns += w_j * fq
-            nsn += 1
-            wq = w_j * mj * irho[j] * fq
-            dnx = nhat[0, j] - nxi
-            dny = nhat[1, j] - nyi
-            dnz = nhat[2, j] - nzi if DIM == 3 else 0.0
-            s1 = -(dx * t1x + dy * t1y + dz * t1z)  # (r_j - r_i).t1
-            n1 = dnx * t1x + dny * t1y + dnz * t1z
-            a11 += wq * s1 * s1
-            b11 += wq * n1 * s1
-            if DIM == 3:
-                s2 = -(dx * t2x + dy * t2y + dz * t2z)
-                n2 = dnx * t2x + dny * t2y + dnz * t2z
-                a12 += wq * s1 * s2
-                a22 += wq * s2 * s2
-                b12 += wq * n1 * s2
-                b21 += wq * n2 * s1
-                b22 += wq * n2 * s2
-s = 0.0
-if ST == CSF_MORRIS_2000:
-    s = csf_morris_2000(div, shep, w_i, sigma, nmag[i], rho[i])
-elif ST == CSF_LSQ:
-    if DIM == 2:
-        kappa = csf_lsq_curvature_2d(a11, b11, nsn)
-    else:
-        kappa = csf_lsq_curvature_3d(a11, a12, a22, b11, b12, b21, b22, nsn)
-    s = csf_lsq(kappa, (DIM - 1) / h, w_i, sigma, prm[I_DNORM], H ** (DIM - 1), mass[i], ns)
-elif ST == COLOUR_FIELD_MUELLER_2003:
-    s = colour_field_mueller_2003(lapc, w_i, sigma, rho[i])
-if ST == CSF_LSQ_BALANCED:
-    if DIM == 2:
-        kappa = csf_lsq_curvature_2d(a11, b11, nsn)
-    else:
-        kappa = csf_lsq_curvature_3d(a11, a12, a22, b11, b12, b21, b22, nsn)
-    sb = csf_lsq_balanced(kappa, (DIM - 1) / h, sigma, prm[I_SOFF] * prm[I_DX], DIM)
-    acc[0, i] += sb * gbx
-    acc[1, i] += sb * gby
+        fq = W_F(q)
+        ns += w_j * fq
+        nsn += int(w_j > 0.0)  # branch-free: w_j = 0 off the surface, its terms add 0
+        njx = nhat[0, j]
+        njy = nhat[1, j]
+        njz = nhat[2, j] if DIM == 3 else 0.0
+        if ST == CSF_LSQ_BALANCED:
+            nxi += w_j * fq * njx
+            nyi += w_j * fq * njy
+            nzi += w_j * fq * njz
+        wq = w_j * mj * irho[j] * fq
+        ex = wq * dx  # wq r_ij
+        ey = wq * dy
+        axx += ex * dx
+        axy += ex * dy
+        ayy += ey * dy
+        bxx += njx * ex
+        bxy += njx * ey
+        byx += njy * ex
+        byy += njy * ey
+        if DIM == 3:
+            ez = wq * dz
+            axz += ex * dz
+            ayz += ey * dz
+            azz += ez * dz
+            bxz += njx * ez
+            byz += njy * ez
+            bzx += njz * ex
+            bzy += njz * ey
+            bzz += njz * ez
+    if ST == CSF_LSQ_BALANCED:
+        nn = math.sqrt(nxi * nxi + nyi * nyi + nzi * nzi)
+        if nn == 0.0:
+            continue
+        nxi /= nn
+        nyi /= nn
+        nzi /= nn
+    # the tangent basis of particle i
+    t1x = -nyi
+    t1y = nxi
+    t1z = 0.0
+    t2x = 0.0
+    t2y = 0.0
+    t2z = 0.0
     if DIM == 3:
-        acc[2, i] += sb * gbz
-    continue
+        if abs(nxi) < 0.9:
+            t1x, t1y, t1z = 1.0 - nxi * nxi, -nxi * nyi, -nxi * nzi
+        else:
+            t1x, t1y, t1z = -nyi * nxi, 1.0 - nyi * nyi, -nyi * nzi
+        tn = 1.0 / math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
+        t1x *= tn
+        t1y *= tn
+        t1z *= tn
+        t2x = nyi * t1z - nzi * t1y
+        t2y = nzi * t1x - nxi * t1z
+        t2z = nxi * t1y - nyi * t1x
+    # A t1, A t2 (A symmetric) and B^T t1, B^T t2: a_kl = t_k.(A t_l), b_kl = -(B^T t_k).t_l
+    at1x = axx * t1x + axy * t1y + axz * t1z
+    at1y = axy * t1x + ayy * t1y + ayz * t1z
+    at1z = axz * t1x + ayz * t1y + azz * t1z
+    bt1x = bxx * t1x + byx * t1y + bzx * t1z
+    bt1y = bxy * t1x + byy * t1y + bzy * t1z
+    bt1z = bxz * t1x + byz * t1y + bzz * t1z
+    a11 = t1x * at1x + t1y * at1y + t1z * at1z
+    b11 = -(bt1x * t1x + bt1y * t1y + bt1z * t1z)
+    if DIM == 2:
+        kappa = csf_lsq_curvature_2d(a11, b11, nsn)
+    else:
+        at2x = axx * t2x + axy * t2y + axz * t2z
+        at2y = axy * t2x + ayy * t2y + ayz * t2z
+        at2z = axz * t2x + ayz * t2y + azz * t2z
+        bt2x = bxx * t2x + byx * t2y + bzx * t2z
+        bt2y = bxy * t2x + byy * t2y + bzy * t2z
+        bt2z = bxz * t2x + byz * t2y + bzz * t2z
+        a12 = t1x * at2x + t1y * at2y + t1z * at2z
+        a22 = t2x * at2x + t2y * at2y + t2z * at2z
+        b12 = -(bt1x * t2x + bt1y * t2y + bt1z * t2z)
+        b21 = -(bt2x * t1x + bt2y * t1y + bt2z * t1z)
+        b22 = -(bt2x * t2x + bt2y * t2y + bt2z * t2z)
+        kappa = csf_lsq_curvature_3d(a11, a12, a22, b11, b12, b21, b22, nsn)
+    if ST == CSF_LSQ_BALANCED:
+        sb = csf_lsq_balanced(kappa, (DIM - 1) / h, sigma, prm[I_SOFF] * prm[I_DX], DIM)
+        acc[0, i] += sb * gbx
+        acc[1, i] += sb * gby
+        if DIM == 3:
+            acc[2, i] += sb * gbz
+        continue
+    s = csf_lsq(kappa, (DIM - 1) / h, w_i, sigma, prm[I_DNORM], H ** (DIM - 1), mass[i], ns)
 acc[0, i] += s * nxi
 acc[1, i] += s * nyi
 if DIM == 3:
