@@ -153,7 +153,7 @@ class Cells:
              "fidx": np.zeros(n, dtype=np.int64), "nbs": np.zeros(n + 1, dtype=np.int64),
              "nbl": np.empty(n * LIST_GUESS[self.dim], dtype=np.int32),
              "nbf": np.array([LIST_STALE, self.H + self.margin, 0.0, LIST_MIN_EVALS])}
-        if G.periodic[0] or not math.isfinite(self.margin):
+        if not math.isfinite(self.margin):  # every axis one cell: the cells hold every pair, no list
             b["nbf"][0] = LIST_OFF
         self._buf = b
         return b

@@ -17,8 +17,10 @@ from sph.scene import load_scene, scene_from_dict  # noqa: E402
 
 STEPS = 150  # several sorts (checked below)
 CASES = Path(__file__).parents[1] / "cases"
-# a 2D drop (surface_forces, the golden scene: jittered particles) and a 3D one (droplet_3d, coarse)
-NAMES = ["drop", "droplet_3d"]
+# a 2D drop (surface_forces, the golden scene: jittered particles), a 3D one (droplet_3d, coarse), and the
+# Taylor-Green vortex (periodic in x and y: density_summation and viscosity_moment), at these resolutions
+RESOLUTION = {"droplet_3d": 5.0, "taylor_green_2d": 15.0}
+NAMES = ["drop", "droplet_3d", "taylor_green_2d"]
 
 
 def _sims(name, k):
@@ -26,7 +28,7 @@ def _sims(name, k):
         scene = scene_from_dict(SCENES[name], name=name)
         P = jittered(scene)
     else:
-        scene = load_scene(CASES / f"{name}.toml", {"numerics.resolution": 5.0})
+        scene = load_scene(CASES / f"{name}.toml", {"numerics.resolution": RESOLUTION[name]})
         P = Simulation(scene).P
     sims = [Simulation(scene, P.copy()) for _ in range(k)]
     for s in sims:
@@ -35,8 +37,7 @@ def _sims(name, k):
 
 
 def _neighbours(sim, i):
-    """The j != i with |r_ij| < H, by brute force (no periodic axis on x in these scenes: minimum image
-    on the others)."""
+    """The j != i with |r_ij| < H, by brute force (the minimum image on periodic axes)."""
     P, H = sim.P, sim.cells.H
     d = P.pos[:, i:i + 1] - P.pos
     G = sim.cells.grid

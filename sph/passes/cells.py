@@ -71,14 +71,11 @@ def _run(row, sx, cx, cy, cz, ncell):
 
 
 @njit(inline="always")
-def _gather_cell(pos, xref, i, ws, lo, cell, ncell):
+def _gather_cell(xref, i, ws, lo, cell, ncell):
     """The cell (cx, cy, cz) whose 3^d cells a gather visits for particle i, and whether its x windows
-    (_xwindow) start afresh: x periodic, i's cell now (no windows); else i's cell at the last sort
-    (xref = pos_ref, the sorted positions: its 3^d cells hold every neighbour, as for the pair passes),
-    fresh when it is not the cell of the previous particle of this block (ws[2 NROW])."""
-    if PX:
-        cx, cy, cz = _home(pos, i, lo, cell, ncell)
-        return cx, cy, cz, True
+    (_xwindow; none when x is periodic) start afresh: i's cell at the last sort (xref = pos_ref, the sorted
+    positions: its 3^d cells hold every neighbour, as for the pair passes, periodic axes too, where the
+    cells wrap), fresh when it is not the cell of the previous particle of this block (ws[2 NROW])."""
     cx, cy, cz = _home(xref, i, lo, cell, ncell)
     c = cx + ncell[0] * (cy + ncell[1] * cz)
     fresh = ws[2 * NROW] != c
@@ -139,7 +136,7 @@ def _hits(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx):
     xi = pos[0, i]
     yi = pos[1, i]
     zi = pos[2, i] if DIM == 3 else 0.0
-    cx, cy, cz, fresh = _gather_cell(pos, xref, i, ws, lo, cell, ncell)
+    cx, cy, cz, fresh = _gather_cell(xref, i, ws, lo, cell, ncell)
     nh = 0
     for row in range(NROW):
         for sx in range(NSX):
@@ -161,8 +158,9 @@ def _hits(pos, xref, fl, i, which, buf, ws, start, lo, cell, ncell, L, H2, wx):
 # neighbour instead of its cells' ~5 (3D). nbf: [state, R, entries needed, evaluations since the sort];
 # state LIST_STALE after a sort, LIST_OK once built, LIST_SHORT when nbl was too short (Python grows it:
 # sph.cells.Cells.grow_list), LIST_IDLE when the last cells served too few evaluations to pay for a build
-# (sph.cells.LIST_MIN_EVALS), LIST_OFF (x periodic: _hits visits i's current cells, in another order than
-# at the sort); the gathers search the cells but in LIST_OK.
+# (sph.cells.LIST_MIN_EVALS), LIST_OFF (no list: a grid of one cell per axis, or the CUDA path); the
+# gathers search the cells but in LIST_OK. Periodic axes too: _hits visits the cells of i's sorted position
+# (_gather_cell), as the build did.
 from sph.cells import LIST_OFF, LIST_OK, LIST_SHORT, LIST_STALE  # noqa: E402,F401
 
 

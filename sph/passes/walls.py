@@ -87,7 +87,7 @@ def _wall_particle(pos, vel, rho, p, prr, irho, fl, fstart, lo, cell, ncell, xre
     H2 = H * H
     L = prm[I_L:I_L + 3]
     gx, gy, gz = prm[I_G], prm[I_G + 1], prm[I_G + 2]
-    cx, cy, cz, fresh = _gather_cell(pos, xref, w, ws, lo, cell, ncell)
+    cx, cy, cz, fresh = _gather_cell(xref, w, ws, lo, cell, ncell)
     nfl = 0
     for row in range(NROW):
         for sx in range(NSX):
