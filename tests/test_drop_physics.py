@@ -141,3 +141,28 @@ def test_balanced_surface_tension_holds_a_disc_at_laplace_pressure():
     scale = 0.07 / 0.01 / 1000.0 / dx  # sigma kappa / (rho dx): the surface row's surface-tension acceleration
     assert out["csf_lsq_balanced"][0] < 0.005 * scale and out["csf_lsq_balanced"][1] < 0.05 * scale, (out, scale)
     assert out["csf_lsq"][0] > 0.05 * scale, (out, scale)
+
+
+@pytest.mark.parametrize("model", ["csf_lsq_balanced", "csf_lsq", "csf_morris_2000", "colour_field_mueller_2003"])
+def test_every_surface_tension_model_pulls_a_disc_inwards(model):
+    """At rest, with no pressure and no viscosity, the first evaluation's acceleration of the outer ring of
+    a ring-packed disc points to the centre under every model: surface tension rounds and compresses a
+    drop. (colour_field_mueller_2003 pushed it outwards while its lap(c) left out i's own term, whose
+    lap W(0) < 0 makes the sum ~0 in the bulk and negative at the surface.)"""
+    sim = Simulation(scene_from_dict({
+        "case": {"name": "disc", "dim": 2, "length_scale": 0.01},
+        "geometry": {"domain_min": [-0.02, -0.02], "domain_max": [0.02, 0.02],
+                     "fluid": [{"kind": "ellipse", "center": [0, 0], "semi_axes": [0.01, 0.01],
+                                "packing": "rings"}]},
+        "physics": {"eos": "tait", "c0": 1.0, "surface_tension": model, "surface_threshold": 0.2},
+        "fluid": {"sigma": 0.07},
+        "numerics": {"resolution": 15.0, "t_end": 1.0}}))
+    P = sim.P
+    P.rho[:] = 1000.0  # p = 0: only surface tension acts
+    sim.evaluate()
+    pos = P.pos[:, P.fl > 0]
+    r = np.hypot(pos[0], pos[1])
+    outer = r > r.max() - 0.5 * 0.01 / 15.0
+    a = sim.acc[:, P.fl > 0][:, outer]
+    radial = (a[0] * pos[0, outer] + a[1] * pos[1, outer]) / r[outer]
+    assert np.all(radial < 0.0), (model, radial.min(), radial.max())

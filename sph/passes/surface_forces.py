@@ -62,6 +62,9 @@ if ST == CSF_MORRIS_2000 or ST == COLOUR_FIELD_MUELLER_2003:
     if ST == CSF_MORRIS_2000:
         s = csf_morris_2000(div, shep, w_i, sigma, nmag[i], rho[i])
     else:
+        # and i's own term, V_i lap W(0) = V_i clw D f''(0) (f'(q)/q -> f''(0) as q -> 0): without it lap(c)
+        # is positive in the bulk (sum_j V_j lap W_ij = 0 there, and lap W(0) < 0), and at the surface too
+        lapc += mass[i] * irho[i] * clw * DIM * W_D2F(0.0)
         s = colour_field_mueller_2003(lapc, w_i, sigma, rho[i])
 else:
     # csf_lsq, csf_lsq_balanced: one loop over the neighbours, the least-squares sums in the global frame,

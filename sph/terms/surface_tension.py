@@ -16,7 +16,8 @@
   gradient of a uniform -sigma kappa_i, on every fluid particle with surface neighbours (the whole band
   that sees the missing neighbours). With p = sigma kappa the two cancel particle by particle: the
   Laplace jump is the free surface's pressure condition, p - sigma kappa = 0 there.
-- Mueller, Charypar & Gross 2003: a_i = -sigma lap(c)_i nhat_i / rho_i, lap(c)_i = sum_j V_j lap W_ij.
+- Mueller, Charypar & Gross 2003: a_i = -sigma lap(c)_i nhat_i / rho_i, lap(c)_i = sum_j V_j lap W_ij over the
+  fluid j, i included (lap W(0) < 0: the sum is ~0 in the bulk and negative at the surface, a pull inwards).
 """
 from numba import njit
 
