@@ -98,6 +98,12 @@ class Probes:
         self.rows.append(self.sample(sim))
         self.next_t = (math.floor(sim.t / self.interval + 1e-9) + 1) * self.interval
 
+    def sample_end(self, sim):
+        """A last row at the run's end (t_end is not always a multiple of the interval), unless the last
+        row is at that time."""
+        if self.specs and (not self.rows or self.rows[-1]["t"] < sim.t - 1e-12 * max(1.0, sim.t)):
+            self.rows.append(self.sample(sim))
+
     def sample(self, sim):
         """{t, name: value} at sim's present state."""
         P = sim.P

@@ -182,6 +182,8 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     wall = time.perf_counter() - t0 + wall_before
     io.write_csv(out / "diagnostics.csv", pd.DataFrame(diag))
     if probes:
+        if status == "ok":
+            probes.sample_end(sim)
         io.write_csv(out / "probes.csv", probes.frame())
     summary = {
         "case": scene.name, "dim": scene.dim, "n_fluid": sim.P.n_fluid, "n_wall": sim.P.n - sim.P.n_fluid,

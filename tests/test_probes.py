@@ -54,3 +54,16 @@ def test_tank_at_rest_and_resume(tmp_path):
     assert 0 < len(outputs["probes"]["rows"]) < len(df)
     run_scene(sim.scene, tmp_path / "resumed", progress=False, sim=sim, resume=(outputs, last_good))
     pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "resumed" / "probes.csv"), df)
+
+
+def test_the_last_sample_is_at_t_end(tmp_path):
+    """t_end need not be a multiple of the probe interval: probes.csv still ends at t_end, as the
+    diagnostics do (0, ~0.002, ..., ~0.010: each sample after the first step that reaches it; then 0.011)."""
+    d = copy.deepcopy(TANK)
+    d["numerics"]["t_end"] = 0.011
+    d["output"]["checkpoint_every"] = 0
+    summary, _ = run_scene(scene_from_dict(d, name="probe_tank"), tmp_path, progress=False)
+    df = pd.read_csv(tmp_path / "probes.csv")
+    assert summary["status"] == "ok" and len(df) == 7, df["t"].tolist()
+    assert abs(df["t"].iloc[-1] - 0.011) < 1e-12 and 0.010 <= df["t"].iloc[-2] < 0.011 - 1e-6, df["t"].tolist()
+    assert df.iloc[-1].notna().all()
