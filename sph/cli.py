@@ -33,6 +33,11 @@ def _run(argv):
         parallel_min_particles()  # a bad $SPH_PARALLEL_MIN_PARTICLES: exit 2 before anything is written
     except ValueError as e:
         return fail(e)
+    try:  # the case's analysis, when the suite is installed beside the solver
+        from validation.analysis import run_analysed
+        from validation.cases import analysis_for
+    except ImportError:
+        run_analysed = analysis_for = None
     resume = None
     if args.resume is not None:
         from .checkpoint import CheckpointError, load
@@ -43,6 +48,7 @@ def _run(argv):
             return fail("--resume writes into its own folder; --out must be omitted or the same folder")
         try:
             scene, sim, outputs, last_good = load(args.resume)
+            analysis = analysis_for(scene) if analysis_for else None
         except (CheckpointError, SceneError, ValueError) as e:
             return fail(e)
         resume = (outputs, last_good)
@@ -53,6 +59,8 @@ def _run(argv):
         try:
             scene = load_scene(args.scene, args.set)
             sim = new_simulation(scene)
+            # an analysis that does not fit the scene (validation.analysis names its needs): before the folder
+            analysis = analysis_for(scene) if analysis_for else None
         except (SceneError, ValueError) as e:
             return fail(e)
         out = Path(args.out or Path("out") / scene.name)
@@ -63,11 +71,18 @@ def _run(argv):
         problem = _make_folder(out)
         if problem:
             return fail(f"--out {out}: cannot create the folder ({problem})")
-    try:  # the case's analysis, when the suite is installed beside the solver
-        from validation.analysis import run_with_case_analysis as run_scene
-    except ImportError:
-        from .run import run_scene
-    summary, sim = run_scene(scene, out, progress=not args.quiet, sim=sim, resume=resume)
+    kw = dict(progress=not args.quiet, sim=sim, resume=resume)
+    try:
+        if run_analysed is not None:
+            summary, sim = run_analysed(scene, out, analysis, **kw)
+        else:
+            from .run import run_scene
+
+            summary, sim = run_scene(scene, out, **kw)
+    except KeyboardInterrupt as e:
+        again = f"; sph run --resume {out} continues from its last checkpoint" if (out / "checkpoint.npz").exists() else ""
+        print(f"\nsph run: {e or 'interrupted'}; the outputs so far are in {out}{again}", file=sys.stderr)
+        return 130
     print(json.dumps({k: summary[k] for k in ("case", "status", "steps", "wall_time_s", "metrics")}, indent=1))
     return 0 if summary["status"] == "ok" else 3
 
@@ -138,6 +153,9 @@ def main(argv=None):
         return COMMANDS[argv[0]](argv[1:])
     except SystemExit as e:  # argparse: exit 2 on bad arguments
         return e.code if isinstance(e.code, int) else 2
+    except KeyboardInterrupt:  # Ctrl-C outside a run (sph run's own says where its outputs are)
+        print(f"\nsph {argv[0]}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -3,7 +3,9 @@
 Writes into out_dir: `particles/particles_NNNN.vtp` + `particles.pvd` (every output interval),
 `surface/surface_NNNN.vtp` + `surface.pvd` when `output.surface` is set, `diagnostics.csv` (t, dt and
 its limit, kinetic energy, momentum, mass, max |rho/rho0 - 1|, max speed, counts) and `summary.json`
-(case, dim, counts, steps, wall time, compile time, status "ok" | "unstable", the reason, the scene).
+(case, dim, counts, steps, wall time, compile time, status "ok" | "unstable" | "interrupted", the reason, the
+scene). A run stopped by Ctrl-C writes what it has, with status "interrupted", and raises KeyboardInterrupt again.
+A fresh run into the folder of an earlier one first removes that run's files (`clear_previous_run`).
 A run that goes unstable writes its last good state (`last_good.vtp`), says why in summary.json and
 on stderr, and returns status "unstable"; it is never written out as a result.
 With `[[output.probes]]` it writes `probes.csv` (sph.probes: t, then Pa per pressure sensor, m per height gauge).
@@ -57,6 +59,32 @@ def output_times(scene):
     return [k * dt for k in range(n + 1)] + ([t_end] if n * dt < t_end - 1e-12 else [])
 
 
+# what a run writes into its folder (the analyses of validation/ add their tables, e.g. series.csv, fit.json)
+RUN_FILES = ("particles.pvd", "surface.pvd", "diagnostics.csv", "probes.csv", "summary.json", "last_good.vtp",
+             checkpoint.NAME)
+RUN_SERIES = {"particles": "particles_*.vtp", "surface": "surface_*.vtp"}
+
+
+def clear_previous_run(out):
+    """Remove what an earlier run left in `out` (RUN_FILES, the particle and surface series, the analyses'
+    tables named in its summary.json), so that a new run into the same folder is not mixed with the old one's
+    files; other files are left alone."""
+    import json
+
+    names = list(RUN_FILES)
+    try:
+        names += list(json.loads((out / "summary.json").read_text()).get("files", []))
+    except (OSError, ValueError, AttributeError):
+        pass
+    for name in names:
+        f = out / name
+        if f.is_file() and f.parent == out:
+            f.unlink()
+    for sub, pattern in RUN_SERIES.items():
+        for f in (out / sub).glob(pattern):
+            f.unlink()
+
+
 def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=None, resume=None, probes=None):
     """Run a checked scene into out_dir; observers are objects with times() and observe(sim).
 
@@ -73,6 +101,8 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     numba.set_num_threads(run_threads)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    if resume is None:
+        clear_previous_run(out)
     particle_times = output_times(scene)
     times = sorted(set(particle_times) | {t for o in observers for t in o.times()})
     want_particles = scene["output"]["particles"]
@@ -175,6 +205,10 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
             io.write_vtp(out / "last_good.vtp", io.particles_polydata(last_good["P"]))
         diag.append(sim.diagnostics_row())
         print(f"\n{scene.name}: UNSTABLE: {e}", file=sys.stderr)
+    except KeyboardInterrupt:  # Ctrl-C: the outputs so far, and a summary that says so; then stop the caller
+        status, reason = "interrupted", f"interrupted at step {sim.steps}, t = {sim.t:.6g} s"
+        if sim.stats is not None:  # None: stopped before the first evaluation (while compiling)
+            diag.append(sim.diagnostics_row())
     finally:
         numba.set_num_threads(threads_before)
         if prog is not None:
@@ -198,5 +232,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
         "resumed": resumed,
     }
     io.write_json(out / "summary.json", summary)
+    if status == "interrupted":
+        raise KeyboardInterrupt(reason)
     return summary, sim
 

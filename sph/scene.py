@@ -194,13 +194,13 @@ def _finish(data, defaults, path, overrides):
     for dotted, val in ov.items():
         sec, key = dotted.split(".", 1)
         data = _merge(data, {sec: {key: val}}, "--set")
-    _check(data, defaults, path)
+    _check(data, defaults, path, set(ov))
     return Scene(data=data, path=path, overrides=ov)
 
 
-def _check(data, defaults, file):
-    def err(sec, key, msg):
-        raise SceneError(file, sec, key, msg)
+def _check(data, defaults, file, overridden=()):
+    def err(sec, key, msg):  # a value given by --set is blamed on --set, not on the file
+        raise SceneError(f"--set {sec}.{key}" if f"{sec}.{key}" in overridden else file, sec, key, msg)
 
     for sec, table in defaults.items():
         for key, dval in table.items():

@@ -35,13 +35,10 @@ def run_analysed(scene, out_dir, analysis, annotate=None, **run_kw):
     if analysis is not None and (summary["status"] == "ok" or getattr(analysis, "measures_unstable_runs", False)):
         files, metrics = analysis.finish()
         write_files(out_dir, files)
+        summary["files"] = sorted(files)  # what a later run into this folder removes first (sph.run)
     summary["metrics"] = metrics
     if annotate is not None:
         summary.update(annotate(summary, metrics))
     io.write_json(Path(out_dir) / "summary.json", summary)
     return summary, sim
 
-
-def run_with_case_analysis(scene, out_dir, **run_kw):
-    """`sph run`: the scene with the analysis its `[validation] analysis` names (validation/cases.py)."""
-    return run_analysed(scene, out_dir, cases.analysis_for(scene), **run_kw)

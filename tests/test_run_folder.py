@@ -1,0 +1,50 @@
+"""The run folder: a fresh run into the folder of an earlier one replaces that run's files (none of the old
+run's particle files is left beside the new ones; other files stay), and a run stopped by Ctrl-C writes what
+it has with status "interrupted" and stops its caller (`sph run`: one line, exit 130)."""
+import json
+
+import pandas as pd
+import pytest
+
+from sph.run import run_scene
+from sph.scene import scene_from_dict
+
+TANK = {
+    "case": {"name": "folder_tank", "dim": 2, "length_scale": 0.1},
+    "geometry": {"domain_min": [0.0, 0.0], "domain_max": [0.2, 0.15], "walls": ["x-", "x+", "y-"],
+                 "fluid": [{"kind": "box", "min": [0.0, 0.0], "max": [0.2, 0.1]}]},
+    "physics": {"c0": 15.0, "gravity": [0.0, -9.81], "artificial_viscosity": 0.02},
+    "numerics": {"resolution": 10.0, "t_end": 0.01},
+    "output": {"interval": 0.001, "surface": True},
+}
+
+
+def _scene(**output):
+    d = json.loads(json.dumps(TANK))
+    d["output"].update(output)
+    return scene_from_dict(d, name="folder_tank")
+
+
+def test_a_new_run_replaces_the_old_runs_files(tmp_path):
+    run_scene(_scene(), tmp_path, progress=False)
+    assert len(list((tmp_path / "particles").glob("*.vtp"))) == 11
+    (tmp_path / "notes.txt").write_text("mine")
+    run_scene(_scene(interval=0.005, surface=False), tmp_path, progress=False)
+    assert sorted(f.name for f in (tmp_path / "particles").glob("*.vtp")) == [
+        "particles_0000.vtp", "particles_0001.vtp", "particles_0002.vtp"]
+    assert not list((tmp_path / "surface").glob("*.vtp")) and not (tmp_path / "surface.pvd").exists()
+    assert len(pd.read_csv(tmp_path / "diagnostics.csv")) == 3
+    assert (tmp_path / "notes.txt").read_text() == "mine"
+
+
+def test_ctrl_c_writes_what_it_has_and_stops(tmp_path):
+    def interrupt(sim):
+        if sim.steps == 5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_scene(_scene(), tmp_path, progress=False, on_step=interrupt)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["steps"] == 5, summary["status_reason"]
+    assert "interrupted at step 5" in summary["status_reason"]
+    assert len(pd.read_csv(tmp_path / "diagnostics.csv")) >= 1
