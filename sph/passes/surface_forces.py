@@ -67,12 +67,10 @@ if ST == CSF_MORRIS_2000 or ST == COLOUR_FIELD_MUELLER_2003:
         lapc += mass[i] * irho[i] * clw * DIM * W_D2F(0.0)
         s = colour_field_mueller_2003(lapc, w_i, sigma, rho[i])
 else:
-    # csf_lsq, csf_lsq_balanced: one loop over the neighbours, the least-squares sums in the global frame,
-    # A = sum_j wq_j r_ij r_ij^T and B = sum_j wq_j nhat_j r_ij^T (wq_j = w_j V_j f(q_ij), over the surface
-    # neighbours), projected on the tangent basis (t1, t2) of i's normal afterwards: a_kl = t_k.A.t_l and
-    # b_kl = -t_k.B.t_l are the sums of wq_j (r_ji.t_k)(r_ji.t_l) and wq_j ((nhat_j - nhat_i).t_k)(r_ji.t_l),
-    # as nhat_i.t_k = 0. So the smoothed normal of the balanced force, which the basis needs, is summed in
-    # the same loop.
+    # csf_lsq, csf_lsq_balanced: one loop over the neighbours, the least-squares sums as the global-frame
+    # tensors A = sum_j wq_j r_ij r_ij^T and B = sum_j wq_j nhat_j r_ij^T (wq_j = w_j V_j f(q_ij)), projected
+    # on the tangent basis of i's normal after it (csf_lsq_tangent_sums); so the balanced force's smoothed
+    # normal, which that basis needs, is summed in the same loop
     gbx = 0.0  # csf_lsq_balanced: g_i
     gby = 0.0
     gbz = 0.0
@@ -174,29 +172,11 @@ else:
         t2x = nyi * t1z - nzi * t1y
         t2y = nzi * t1x - nxi * t1z
         t2z = nxi * t1y - nyi * t1x
-    # A t1, A t2 (A symmetric) and B^T t1, B^T t2: a_kl = t_k.(A t_l), b_kl = -(B^T t_k).t_l
-    at1x = axx * t1x + axy * t1y + axz * t1z
-    at1y = axy * t1x + ayy * t1y + ayz * t1z
-    at1z = axz * t1x + ayz * t1y + azz * t1z
-    bt1x = bxx * t1x + byx * t1y + bzx * t1z
-    bt1y = bxy * t1x + byy * t1y + bzy * t1z
-    bt1z = bxz * t1x + byz * t1y + bzz * t1z
-    a11 = t1x * at1x + t1y * at1y + t1z * at1z
-    b11 = -(bt1x * t1x + bt1y * t1y + bt1z * t1z)
+    a11, a12, a22, b11, b12, b21, b22 = csf_lsq_tangent_sums(axx, axy, axz, ayy, ayz, azz, bxx, bxy, bxz, byx, byy,
+                                                             byz, bzx, bzy, bzz, t1x, t1y, t1z, t2x, t2y, t2z)
     if DIM == 2:
         kappa = csf_lsq_curvature_2d(a11, b11, nsn)
     else:
-        at2x = axx * t2x + axy * t2y + axz * t2z
-        at2y = axy * t2x + ayy * t2y + ayz * t2z
-        at2z = axz * t2x + ayz * t2y + azz * t2z
-        bt2x = bxx * t2x + byx * t2y + bzx * t2z
-        bt2y = bxy * t2x + byy * t2y + bzy * t2z
-        bt2z = bxz * t2x + byz * t2y + bzz * t2z
-        a12 = t1x * at2x + t1y * at2y + t1z * at2z
-        a22 = t2x * at2x + t2y * at2y + t2z * at2z
-        b12 = -(bt1x * t2x + bt1y * t2y + bt1z * t2z)
-        b21 = -(bt2x * t1x + bt2y * t1y + bt2z * t1z)
-        b22 = -(bt2x * t2x + bt2y * t2y + bt2z * t2z)
         kappa = csf_lsq_curvature_3d(a11, a12, a22, b11, b12, b21, b22, nsn)
     if ST == CSF_LSQ_BALANCED:
         sb = csf_lsq_balanced(kappa, (DIM - 1) / h, sigma, prm[I_SOFF] * prm[I_DX], DIM)

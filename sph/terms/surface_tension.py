@@ -61,6 +61,33 @@ def csf_lsq_curvature_3d(a11, a12, a22, b11, b12, b21, b22, nsn):
 
 
 @njit(inline="always")
+def _mat_vec3(mxx, mxy, mxz, myx, myy, myz, mzx, mzy, mzz, vx, vy, vz):
+    """M v for the 3 x 3 matrix M (rows mx*, my*, mz*), as a tuple."""
+    return (mxx * vx + mxy * vy + mxz * vz, myx * vx + myy * vy + myz * vz, mzx * vx + mzy * vy + mzz * vz)
+
+
+@njit(inline="always")
+def _dot3(u, v):
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
+@njit(inline="always")
+def csf_lsq_tangent_sums(axx, axy, axz, ayy, ayz, azz, bxx, bxy, bxz, byx, byy, byz, bzx, bzy, bzz,
+                         t1x, t1y, t1z, t2x, t2y, t2z):
+    """The sums of the least-squares fit in the tangent basis (t1, t2) of nhat_i, from their global-frame
+    tensors A = sum_j wq_j r_ij r_ij^T (symmetric) and B = sum_j wq_j nhat_j r_ij^T: a_kl = t_k.A.t_l =
+    sum_j wq_j (r_ji.t_k)(r_ji.t_l) and b_kl = -t_k.B.t_l = sum_j wq_j ((nhat_j - nhat_i).t_k)(r_ji.t_l)
+    (nhat_i.t_k = 0). Returns (a11, a12, a22, b11, b12, b21, b22); in 2D t2 = 0 and only a11, b11 count."""
+    t1 = (t1x, t1y, t1z)
+    t2 = (t2x, t2y, t2z)
+    a1 = _mat_vec3(axx, axy, axz, axy, ayy, ayz, axz, ayz, azz, t1x, t1y, t1z)  # A t1
+    a2 = _mat_vec3(axx, axy, axz, axy, ayy, ayz, axz, ayz, azz, t2x, t2y, t2z)  # A t2
+    b1 = _mat_vec3(bxx, byx, bzx, bxy, byy, bzy, bxz, byz, bzz, t1x, t1y, t1z)  # B^T t1
+    b2 = _mat_vec3(bxx, byx, bzx, bxy, byy, bzy, bxz, byz, bzz, t2x, t2y, t2z)  # B^T t2
+    return _dot3(t1, a1), _dot3(t1, a2), _dot3(t2, a2), -_dot3(b1, t1), -_dot3(b1, t2), -_dot3(b2, t1), -_dot3(b2, t2)
+
+
+@njit(inline="always")
 def csf_lsq(kappa, kmax, w_i, sigma, dnorm, hd1, m_i, ns):
     """|a_i| along nhat_i: w_i sigma kappa A_i / m_i, A_i = I H^(d-1) / ns (dnorm = I, hd1 = H^(d-1)), with
     |kappa| <= kmax = (d - 1)/h: a surface resolved by particles cannot bend on a radius below h (a lone
