@@ -45,7 +45,7 @@ def make_grid(lo, hi, H, periodic, dim):
     for k in range(dim):
         if per[k] and ncell[k] < 3:
             raise ValueError(f"periodic axis {'xyz'[k]}: length {length[k]:g} m holds fewer than "
-                             f"3 cells of the support radius {H:g} m")
+                             f"3 neighbour cells of {H:g} m (each at least the kernel's support radius)")
     cell = length / ncell
     if ncell.prod() > 2**31:
         raise ValueError(f"neighbour grid of {ncell[:dim].tolist()} cells is too large")

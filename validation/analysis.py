@@ -11,8 +11,6 @@ from pathlib import Path
 from sph import io
 from sph.run import run_scene
 
-from . import cases
-
 
 def write_files(out_dir, files):
     """Write an analysis's files: {name.csv: DataFrame, name.json: dict}."""
