@@ -74,6 +74,20 @@ def extended_box(scene, t=None):
     return lo, hi
 
 
+def _refuse_overlap(fp, block_pts, dx, path):
+    """initial.file beside fluid blocks: refused where a file particle lies within dx/2 of a block's (the
+    two would start on top of each other); blocks elsewhere in the domain are fine."""
+    if block_pts.shape[1] == 0 or fp.shape[1] == 0:
+        return
+    from scipy.spatial import cKDTree
+
+    d, _ = cKDTree(block_pts.T).query(fp.T, distance_upper_bound=0.5 * dx)
+    n = int(np.isfinite(d).sum())
+    if n:
+        raise ValueError(f"[initial] file: {n} of the {fp.shape[1]} particles of {path} lie within dx/2 of the "
+                         f"particles of the geometry.fluid blocks; give that fluid by the file or by blocks, not both")
+
+
 def _inside_block(pts, block):
     if block["kind"] == "box":
         lo, hi = np.array(block["min"])[:, None], np.array(block["max"])[:, None]
@@ -280,6 +294,7 @@ def build_particles(scene):
         raise ValueError("packing = \"rings\" (drops, annuli) is for scenes without gravity")
     if scene["initial"]["file"]:  # fluid particles from a file (checked by the scene), volume dx^dim each
         fp, fv, frho = read_particle_file(scene["initial"]["file"], dim)
+        _refuse_overlap(fp, np.concatenate([pts[:, is_fluid]] + ring_pts, axis=1), dx, scene["initial"]["file"])
         ring_pts.append(fp)
         ring_vol.append(np.full(fp.shape[1], dx**dim))
         ring_vel.append(fv)

@@ -92,6 +92,9 @@ def test_particle_file(kind, tmp_path):
     f = P.fl > 0
     assert P.n_fluid == 3 and P.n > 3
     assert np.allclose(P.pos[:, f], pos) and np.allclose(P.vel[:, f], vel) and np.allclose(P.rho[f], rho)
+    # beside a block elsewhere in the domain (its 4 lattice points): both kept
+    d["geometry"]["fluid"] = [{"kind": "box", "min": [0.6, 0.6], "max": [0.8, 0.8]}]
+    assert build_particles(scene_from_dict(d, name="file")).n_fluid == 3 + 4
 
 
 SCENE = """
@@ -116,6 +119,9 @@ BAD = [
     ("outside", 'file = "p.csv"\n', "x,y,u,v\n0.1,0.1,0.0,0.0\n1.5,0.1,0.0,0.0\n", ["[initial] file", "outside the domain on axis x"]),
     ("no_file", 'file = "missing.csv"\n', None, ["[initial] file", "file not found"]),
     ("wrong_suffix", 'file = "p.txt"\n', "x,y,u,v\n", ["[initial] file", "expected a .csv or .vtp"]),
+    # the file's particles on top of a block's (the lattice point (0.05, 0.05) is the block's too)
+    ("overlaps_a_block", 'file = "p.csv"\n[[geometry.fluid]]\nkind = "box"\nmin = [0.0, 0.0]\nmax = [0.5, 0.5]\n',
+     "x,y,u,v\n0.05,0.05,0.0,0.0\n0.8,0.8,0.0,0.0\n", ["[initial] file", "1 of the 2 particles", "not both"]),
 ]
 
 
