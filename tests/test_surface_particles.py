@@ -142,3 +142,22 @@ def test_cli_too_large_grid(tmp_path, capsys):
 def test_cli_bad_option(tmp_path, particles_vtp, capsys):
     _bad(tmp_path, [str(particles_vtp), "--out", str(tmp_path / "out.vtp"), "--method", "magic"], capsys,
          "invalid choice")
+
+
+def test_cli_meshes_the_fluid_of_a_run_particle_file(tmp_path, capsys):
+    """`sph run`'s particle files hold the walls too (point data tag != 0): the free surface is the fluid's,
+    so those points are left out (and said), unless --with-walls."""
+    dx = 0.01
+    f = block((20, 10), dx)
+    wall = np.stack(np.meshgrid((np.arange(-3, 23) + 0.5) * dx, -(np.arange(3) + 0.5) * dx, indexing="ij"),
+                    -1).reshape(-1, 2)
+    pts = np.vstack([f, wall])
+    mesh = pv.PolyData(np.c_[pts, np.zeros(len(pts))])
+    mesh.point_data["tag"] = np.r_[np.zeros(len(f)), np.ones(len(wall))].astype(np.int32)
+    src, out = tmp_path / "particles_0000.vtp", tmp_path / "s.vtp"
+    mesh.save(src)
+    assert main_surface([str(src), "--out", str(out)]) == 0
+    assert "78 wall particles left out" in capsys.readouterr().out
+    assert pv.read(out).bounds[2] > -0.1 * dx  # the fluid's bottom, not the walls'
+    assert main_surface([str(src), "--out", str(out), "--with-walls"]) == 0
+    assert pv.read(out).bounds[2] < -2.5 * dx

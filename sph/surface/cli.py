@@ -37,6 +37,9 @@ def _parser():
     p.add_argument("--iso", type=float, help="iso level (default 0.5)")
     p.add_argument("--method", choices=("colour", "color", "count"), default="colour")
     p.add_argument("--no-weld", action="store_true", help="write a triangle soup")
+    p.add_argument("--with-walls", action="store_true",
+                   help="keep the points whose point data 'tag' is not 0 (this project's wall particles); by "
+                        "default a file with a 'tag' array is meshed from its fluid (tag 0) alone")
     return p
 
 
@@ -56,7 +59,9 @@ def _check(a):
         raise _BadInput("output must be a .vtp file, got %s" % a.out)
 
 
-def _read_points(path):
+def _read_points(path, with_walls=False):
+    """The points of a VTK file, as (n, 3), and how many wall points (point data tag != 0, as `sph run`'s
+    particle files have) were left out (none with `with_walls`)."""
     import warnings
 
     import pyvista as pv
@@ -80,11 +85,18 @@ def _read_points(path):
         pts = np.vstack([np.asarray(b.points) for b in blocks]) if blocks else np.zeros((0, 3))
     else:
         pts = np.asarray(getattr(data, "points", np.zeros((0, 3))))
+    walls = 0
+    pd_ = None if isinstance(data, pv.MultiBlock) else getattr(data, "point_data", None)
+    tag = pd_["tag"] if pd_ is not None and "tag" in pd_ else None
+    if tag is not None and not with_walls and len(tag) == len(pts):
+        fluid = np.asarray(tag).ravel() == 0
+        walls = int((~fluid).sum())
+        pts = pts[fluid]
     if pts is None or len(pts) == 0:
-        raise _BadInput("particle file has no points: %s" % path)
+        raise _BadInput("particle file has no %spoints: %s" % ("fluid (tag 0) " if walls else "", path))
     if not np.all(np.isfinite(pts)):
         raise _BadInput("particle file has NaN/infinite coordinates: %s" % path)
-    return pts
+    return pts, walls
 
 
 def main_surface(argv=None) -> int:
@@ -95,7 +107,7 @@ def main_surface(argv=None) -> int:
     try:
         a = _parser().parse_args(argv)
         _check(a)
-        pts = _read_points(a.particles)
+        pts, walls = _read_points(a.particles, a.with_walls)
         if a.radius is not None:
             dx = 2.0 * a.radius
         elif a.dx is not None:
@@ -125,8 +137,9 @@ def main_surface(argv=None) -> int:
             os.unlink(tmp)
         raise
     kind = "lines" if mesh.n_lines else "triangles"
-    print("sph surface: %d particles, dx=%.4g -> %d %s, %d points: %s"
-          % (len(pts), dx, mesh.n_cells, kind, mesh.n_points, a.out))
+    left = " (%d wall particles left out: tag != 0; --with-walls keeps them)" % walls if walls else ""
+    print("sph surface: %d particles%s, dx=%.4g -> %d %s, %d points: %s"
+          % (len(pts), left, dx, mesh.n_cells, kind, mesh.n_points, a.out))
     return 0
 
 
