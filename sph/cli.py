@@ -80,7 +80,9 @@ def _run(argv):
 
             summary, sim = run_scene(scene, out, **kw)
     except KeyboardInterrupt as e:
-        again = f"; sph run --resume {out} continues from its last checkpoint" if (out / "checkpoint.npz").exists() else ""
+        from .checkpoint import NAME
+
+        again = f"; sph run --resume {out} continues from its last checkpoint" if (out / NAME).exists() else ""
         print(f"\nsph run: {e or 'interrupted'}; the outputs so far are in {out}{again}", file=sys.stderr)
         return 130
     print(json.dumps({k: summary[k] for k in ("case", "status", "steps", "wall_time_s", "metrics")}, indent=1))

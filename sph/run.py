@@ -12,6 +12,7 @@ With `[[output.probes]]` it writes `probes.csv` (sph.probes: t, then Pa per pres
 With `output.checkpoint_every` / `output.checkpoint_seconds` it also keeps `checkpoint.npz` (sph.checkpoint),
 from which `run_scene(..., resume=...)` (`sph run --resume DIR`) continues bit for bit.
 """
+import json
 import math
 import sys
 import time
@@ -69,8 +70,6 @@ def clear_previous_run(out):
     """Remove what an earlier run left in `out` (RUN_FILES, the particle and surface series, the analyses'
     tables named in its summary.json), so that a new run into the same folder is not mixed with the old one's
     files; other files are left alone."""
-    import json
-
     names = list(RUN_FILES)
     try:
         names += list(json.loads((out / "summary.json").read_text()).get("files", []))
