@@ -96,7 +96,8 @@ def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell,
     Its x windows start afresh for every particle; the caller passes wx = inf (the device's cells are not
     sorted by x within a cell), so they hold the whole runs, and as the list all particles (lstart = start,
     lidx = 0..n-1)."""
-    ws = cuda.local.array(2 * NROW + 1, np.int64)
+    ws = cuda.local.array(2 * NROW + 3, np.int64)  # as the CPU's: windows, the fluid count's cell and count
+    ws[2 * NROW + 1] = -1
     n = rho.shape[0]
     for w in range(cuda.grid(1), n, cuda.gridsize(1)):
         if fl[w] == 0.0:

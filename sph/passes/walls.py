@@ -66,13 +66,15 @@ def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell,
     x_s the point of its surface nearest x_w (a sphere: c + R (x_w - c)/|x_w - c|; a box moves uniformly), the
     point about which the ghost mirrors the fluid (Omega x (x_w - c) would lag the wall by 2 Omega depth). A
     wall particle with no fluid particle in its 3^d cells (fstart: fluid prefix count per cell) takes the
-    no-neighbour values directly. The candidates of the others: the particles lidx[lstart[k0]:lstart[k1]] of
+    no-neighbour values directly; that count is kept for the next wall particle of the same cell (particles are
+    sorted by cell: dam_break_3d at a/dx 12, 27,000 walls of which 4,400 have fluid near, 2.09 -> 1.65 ms on
+    one thread, both versions in one process, alternated). The candidates of the others: the particles lidx[lstart[k0]:lstart[k1]] of
     each row [k0, k1) of their 3^d cells (the step: the fluid particles, fidx and fstart of the sort, which
     keep the cell order and the x order within a row; sph.cuda: all particles), cut to x windows walked
     along each block of particles as the gather passes do (sph/passes/cells.py: _gather_cell, _xwindow)."""
     n = rho.shape[0]
     for t in prange(min(NCHUNK, n)):
-        ws = np.full(2 * NROW + 1, -1, dtype=np.int64)
+        ws = np.full(2 * NROW + 3, -1, dtype=np.int64)  # _xwindow's windows, then the fluid count's cell and count
         i0, i1 = _block(t, n)
         for w in range(i0, i1):
             if fl[w] == 0.0:
@@ -88,11 +90,17 @@ def _wall_particle(pos, vel, rho, p, prr, irho, fl, fstart, lo, cell, ncell, xre
     L = prm[I_L:I_L + 3]
     gx, gy, gz = prm[I_G], prm[I_G + 1], prm[I_G + 2]
     cx, cy, cz, fresh = _gather_cell(xref, w, ws, lo, cell, ncell)
-    nfl = 0
-    for row in range(NROW):
-        for sx in range(NSX):
-            k0, k1 = _run(row, sx, cx, cy, cz, ncell)
-            nfl += fstart[k1] - fstart[k0]
+    c = ws[2 * NROW]
+    if c == ws[2 * NROW + 1]:  # the fluid count of the previous wall particle's cell
+        nfl = ws[2 * NROW + 2]
+    else:
+        nfl = 0
+        for row in range(NROW):
+            for sx in range(NSX):
+                k0, k1 = _run(row, sx, cx, cy, cz, ncell)
+                nfl += fstart[k1] - fstart[k0]
+        ws[2 * NROW + 1] = c
+        ws[2 * NROW + 2] = nfl
     sw = 0.0
     spw = 0.0
     srx = 0.0
