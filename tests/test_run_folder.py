@@ -48,3 +48,15 @@ def test_ctrl_c_writes_what_it_has_and_stops(tmp_path):
     assert summary["status"] == "interrupted" and summary["steps"] == 5, summary["status_reason"]
     assert "interrupted at step 5" in summary["status_reason"]
     assert len(pd.read_csv(tmp_path / "diagnostics.csv")) >= 1
+
+
+def test_a_run_that_must_compile_says_so_first(tmp_path, monkeypatch, capsys):
+    """The first run of a configuration spends up to a minute or two compiling before its first progress
+    line; it says so, and a run whose step is cached does not."""
+    import sph.run
+
+    run_scene(_scene(), tmp_path / "a", progress=True)  # compiled (or loaded) here
+    assert "compiling" not in capsys.readouterr().err
+    monkeypatch.setattr(sph.run, "is_compiled", lambda name: False)  # as on a machine with an empty cache
+    run_scene(_scene(), tmp_path / "b", progress=True)
+    assert "folder_tank: compiling the step for this scene's terms" in capsys.readouterr().err
