@@ -173,6 +173,30 @@ def rings(center, semi_axes, dx):
 BYTES_PER_POINT = 64 * 8
 
 
+def column_depths(pts, depth_top, k, up, dx):
+    """The depth of lattice fluid particles pts (dim, n) below the top of the fluid column they stand in:
+    along axis k (gravity's, `up` = +1 or -1 the sign of up), each run of particles dx apart is one column,
+    whose top is the top of the block of its highest particle (depth_top: below each particle's own block's
+    top). A block alone keeps its own depths; one stacked on another (a wet bed under a dam's column) gives
+    the one below the pressure of both, and a gap (a drop above a pool) separates them."""
+    if pts.shape[1] == 0:
+        return depth_top
+    idx = np.rint((pts - pts.min(axis=1, keepdims=True)) / dx).astype(np.int64)  # lattice indices
+    height = up * idx[k]
+    others = [idx[a] for a in range(pts.shape[0]) if a != k]
+    order = np.lexsort([height] + others[::-1])  # by column, then height upwards
+    h, cols = height[order], [o[order] for o in others]
+    new_col = np.ones(len(order), dtype=bool)
+    new_col[1:] = (np.diff(h) != 1) | np.any([np.diff(c) != 0 for c in cols], axis=0)
+    run = np.cumsum(new_col) - 1
+    last = np.append(np.flatnonzero(new_col)[1:], len(order)) - 1  # the highest particle of each run
+    z = up * pts[k, order]  # height in metres
+    top = (depth_top[order] + z)[last]  # the top of the highest particle's block, per run
+    out = np.empty_like(depth_top)
+    out[order] = top[run] - z
+    return out
+
+
 def available_memory():
     """Bytes of memory available to a new allocation (MemAvailable; the physical memory elsewhere)."""
     try:
@@ -289,6 +313,9 @@ def build_particles(scene):
             up = -gvec / gnorm
             top = max(float(up @ corners[0]), float(up @ corners[1]))
             depth_top[inside] = top - up @ pts[:, inside]
+    if gnorm > 0 and np.count_nonzero(gvec) == 1:  # a block under another: the depth below the column's top
+        depth_top[is_fluid] = column_depths(pts[:, is_fluid], depth_top[is_fluid], int(np.flatnonzero(gvec)[0]),
+                                            -np.sign(gvec[gvec != 0][0]), dx)
     vol = np.full(pts.shape[1], dx**dim)
     if ring_pts and gnorm > 0:
         raise ValueError("packing = \"rings\" (drops, annuli) is for scenes without gravity")

@@ -70,6 +70,36 @@ def test_block_velocity_and_hydrostatic_default():
     assert np.all(P.rho == 1000.0)
 
 
+@pytest.mark.parametrize("g", [[0.0, -9.81], [9.81, 0.0]])
+def test_hydrostatic_below_the_column_top(g):
+    """A block stacked on another (a wet bed under a dam's column, either listed first) starts with the
+    pressure of the whole column above it, as one block of the same shape would; a drop above a gap keeps
+    its own. Boxes are given as (across, height) with gravity along -y or, rotated, along +x."""
+    def to_xy(a, z):  # (across, height) -> (x, y): height along -g
+        return (a, z) if g[1] else (1.0 - z, a)
+
+    def box(lo, hi):
+        (x0, y0), (x1, y1) = to_xy(*lo), to_xy(*hi)
+        return {"kind": "box", "min": [min(x0, x1), min(y0, y1)], "max": [max(x0, x1), max(y0, y1)]}
+
+    def rho_at(blocks, a, z):  # rho of the fluid particle nearest (across, height)
+        d = {"case": {"name": "stack", "dim": 2, "length_scale": 1.0},
+             "geometry": {"domain_min": [0.0, 0.0], "domain_max": [1.0, 1.0], "fluid": blocks},
+             "physics": {"gravity": g}, "numerics": {"resolution": 10.0, "t_end": 1.0}}
+        P = build_particles(scene_from_dict(d, name="stack"))
+        f = P.fl > 0
+        return P.rho[f][np.argmin(np.linalg.norm(P.pos[:, f] - np.array(to_xy(a, z))[:, None], axis=0))]
+
+    drop = box([0.8, 0.5], [1.0, 0.7])
+    one = [box([0.0, 0.0], [0.3, 0.6]), box([0.3, 0.0], [1.0, 0.2]), drop]  # an L: the column and the bed
+    for stacked in ([box([0.0, 0.0], [1.0, 0.2]), box([0.0, 0.2], [0.3, 0.6]), drop],
+                    [box([0.0, 0.2], [0.3, 0.6]), drop, box([0.0, 0.0], [1.0, 0.2])]):
+        for a, z in ((0.15, 0.05), (0.15, 0.25), (0.5, 0.05), (0.9, 0.55)):
+            assert rho_at(stacked, a, z) == rho_at(one, a, z)
+    assert rho_at(one, 0.15, 0.05) > rho_at(one, 0.5, 0.05) > 1000.0  # depth 0.55 against 0.15 m
+    assert rho_at(one, 0.9, 0.55) == rho_at(one, 0.5, 0.05)  # the drop: 0.15 m below its own top
+
+
 @pytest.mark.parametrize("kind", ["csv", "vtp"])
 def test_particle_file(kind, tmp_path):
     pos = np.array([[0.15, 0.25, 0.35], [0.15, 0.15, 0.25]])
