@@ -100,19 +100,19 @@ def _colour_scatter(pts, vol, org, sp, H, out, order, start, parity):
             z = (pts[p, 2] - org[2]) / sp if d == 3 else 0.0
             r = H / sp
             vw = vol[p] * norm
+            k0 = max(int(math.ceil(z - r)), 0)
+            k1 = min(int(math.floor(z + r)), nz - 1) + 1
             for i in range(max(int(math.ceil(x - r)), 0), min(int(math.floor(x + r)), nx - 1) + 1):
                 dx2 = (i - x) * (i - x)
                 for j in range(max(int(math.ceil(y - r)), 0), min(int(math.floor(y + r)), ny - 1) + 1):
                     dxy = dx2 + (j - y) * (j - y)
                     if dxy >= r * r:
                         continue
-                    if d == 3:
-                        rz = math.sqrt(r * r - dxy)
-                        for k in range(max(int(math.ceil(z - rz)), 0), min(int(math.floor(z + rz)), nz - 1) + 1):
+                    if d == 3:  # k over the whole support's width, u = 0 beyond it: a loop of fixed length,
+                        for k in range(k0, k1):  # no branch, vectorised (droplet_3d at 10: 6.6 -> 4.3 ms, the same field)
                             q2 = (dxy + (k - z) * (k - z)) * sp * sp
-                            if q2 < H2:
-                                u = H2 - q2
-                                out[i, j, k] += vw * u * u * u
+                            u = max(H2 - q2, 0.0)
+                            out[i, j, k] += vw * u * u * u
                     else:
                         u = H2 - dxy * sp * sp
                         out[i, j, 0] += vw * u * u * u
