@@ -68,10 +68,10 @@ def wall_extrapolation(pos, vel, rho, p, prr, irho, fl, start, fstart, lo, cell,
     wall particle with no fluid particle in its 3^d cells (fstart: fluid prefix count per cell) takes the
     no-neighbour values directly; that count is kept for the next wall particle of the same cell (particles are
     sorted by cell: dam_break_3d at a/dx 12, 27,000 walls of which 4,400 have fluid near, 2.09 -> 1.65 ms on
-    one thread, both versions in one process, alternated). The candidates of the others: the particles lidx[lstart[k0]:lstart[k1]] of
-    each row [k0, k1) of their 3^d cells (the step: the fluid particles, fidx and fstart of the sort, which
-    keep the cell order and the x order within a row; sph.cuda: all particles), cut to x windows walked
-    along each block of particles as the gather passes do (sph/passes/cells.py: _gather_cell, _xwindow)."""
+    one thread, both versions in one process, alternated). The candidates of the others: the particles
+    lidx[lstart[k0]:lstart[k1]] of each row [k0, k1) of their 3^d cells (the step: the fluid particles, fidx
+    and fstart of the sort, which keep the cell order and the x order within a row; sph.cuda: all particles),
+    cut to x windows walked along each block of particles as the gather passes do (sph/passes/cells.py: _gather_cell, _xwindow)."""
     n = rho.shape[0]
     for t in prange(min(NCHUNK, n)):
         ws = np.full(2 * NROW + 3, -1, dtype=np.int64)  # _xwindow's windows, then the fluid count's cell and count

@@ -108,8 +108,8 @@ def _colour_scatter(pts, vol, org, sp, H, out, order, start, parity):
                     dxy = dx2 + (j - y) * (j - y)
                     if dxy >= r * r:
                         continue
-                    if d == 3:  # k over the whole support's width, u = 0 beyond it: a loop of fixed length,
-                        for k in range(k0, k1):  # no branch, vectorised (droplet_3d at 10: 6.6 -> 4.3 ms, the same field)
+                    if d == 3:  # k over the support's whole width, u = 0 beyond it: a loop of fixed length,
+                        for k in range(k0, k1):  # no branch, vectorised (droplet_3d at 10: 6.6 -> 4.3 ms)
                             q2 = (dxy + (k - z) * (k - z)) * sp * sp
                             u = max(H2 - q2, 0.0)
                             out[i, j, k] += vw * u * u * u
