@@ -49,8 +49,9 @@ def write_csv(path, frame):
         frame.to_csv(tmp, index=False)
 
 
-def particles_polydata(P):
-    """pyvista.PolyData of particles: points (N, 3), point data velocity, rho, p, tag, id."""
+def particles_polydata(P, dx=None):
+    """pyvista.PolyData of particles: points (N, 3), point data velocity, rho, p, tag, id; with `dx`, the
+    scene's particle spacing as field data "dx" (what `sph surface` meshes the file with)."""
     import pyvista as pv
 
     dim, n = P.pos.shape
@@ -65,6 +66,8 @@ def particles_polydata(P):
     poly.point_data["p"] = P.p
     poly.point_data["tag"] = P.tag.astype(np.int32)
     poly.point_data["id"] = P.ids
+    if dx is not None:
+        poly.field_data["dx"] = np.array([float(dx)])
     return poly
 
 

@@ -166,7 +166,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
         k = len(diag) - 1
         if want_particles:
             name = f"particles/particles_{k:04d}.vtp"
-            io.write_vtp(out / name, io.particles_polydata(s.P))
+            io.write_vtp(out / name, io.particles_polydata(s.P, scene.dx))
             series["particles"].append((s.t, name))
             io.write_pvd(out / "particles.pvd", series["particles"])
         if want_surface:
@@ -205,7 +205,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     except Unstable as e:
         status, reason, info = "unstable", str(e), e.info
         if "P" in last_good:
-            io.write_vtp(out / "last_good.vtp", io.particles_polydata(last_good["P"]))
+            io.write_vtp(out / "last_good.vtp", io.particles_polydata(last_good["P"], scene.dx))
         diag.append(sim.diagnostics_row())
         print(f"\n{scene.name}: UNSTABLE: {e}", file=sys.stderr)
     except KeyboardInterrupt:  # Ctrl-C: the outputs so far, and a summary that says so; then stop the caller

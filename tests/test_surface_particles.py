@@ -161,3 +161,40 @@ def test_cli_meshes_the_fluid_of_a_run_particle_file(tmp_path, capsys):
     assert pv.read(out).bounds[2] > -0.1 * dx  # the fluid's bottom, not the walls'
     assert main_surface([str(src), "--out", str(out), "--with-walls"]) == 0
     assert pv.read(out).bounds[2] < -2.5 * dx
+
+
+def test_cli_takes_dx_from_the_run(tmp_path, capsys):
+    """A particle file `sph run` wrote is meshed with its run's dx (its field data, or the run folder's
+    summary.json for a file without it), not a guess from the points: once a 3D flow has moved, the median
+    nearest-neighbour distance is well below dx, and the mesh breaks into blobs. Other files: the guess, said."""
+    dx = 0.01
+    pts = block((12, 10, 8), dx) * np.array([1.0, 1.0, 0.7])  # squeezed: the nearest neighbours 0.7 dx apart
+    src, out = tmp_path / "particles" / "particles_0001.vtp", tmp_path / "s.vtp"
+    src.parent.mkdir()
+    pv.PolyData(pts).save(src)
+    assert main_surface([str(src), "--out", str(out)]) == 0
+    assert "dx=0.007 (estimated" in capsys.readouterr().out
+    (tmp_path / "summary.json").write_text('{"dx": 0.01}')
+    assert main_surface([str(src), "--out", str(out)]) == 0
+    assert "dx=0.01 (the run's, from " + str(tmp_path / "summary.json") in capsys.readouterr().out
+    poly = pv.PolyData(pts)
+    poly.field_data["dx"] = np.array([0.02])
+    poly.save(src)
+    assert main_surface([str(src), "--out", str(out)]) == 0
+    assert "dx=0.02 (the run's, from the file)" in capsys.readouterr().out
+    assert main_surface([str(src), "--out", str(out), "--dx", "0.01"]) == 0
+    assert "dx=0.01 (--dx)" in capsys.readouterr().out
+
+
+def test_run_particle_files_carry_dx(tmp_path):
+    from sph.run import run_scene
+    from sph.scene import scene_from_dict
+
+    d = {"case": {"name": "dx_tank", "dim": 2, "length_scale": 0.1},
+         "geometry": {"domain_min": [0.0, 0.0], "domain_max": [0.2, 0.15], "walls": ["x-", "x+", "y-"],
+                      "fluid": [{"kind": "box", "min": [0.0, 0.0], "max": [0.2, 0.1]}]},
+         "physics": {"c0": 15.0, "gravity": [0.0, -9.81], "artificial_viscosity": 0.02},
+         "numerics": {"resolution": 10.0, "t_end": 0.002}, "output": {"interval": 0.001}}
+    scene = scene_from_dict(d, name="dx_tank")
+    run_scene(scene, tmp_path, progress=False)
+    assert float(pv.read(tmp_path / "particles" / "particles_0002.vtp").field_data["dx"][0]) == scene.dx

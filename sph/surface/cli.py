@@ -31,7 +31,8 @@ def _parser():
     p.add_argument("particles", help="particle file (.vtp, .vtu, .vtk) whose points are the positions")
     p.add_argument("--out", required=True, help="output surface file (.vtp)")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--dx", type=float, help="particle spacing (default: median nearest-neighbour distance)")
+    g.add_argument("--dx", type=float, help="particle spacing (default: the run's, for a file sph run wrote: its "
+                   "field data 'dx' or its run folder's summary.json; else the median nearest-neighbour distance)")
     g.add_argument("--radius", type=float, help="particle radius (dx = 2 radius)")
     p.add_argument("--spacing", type=float, help="grid spacing (default 0.5 dx colour, 2 dx count)")
     p.add_argument("--iso", type=float, help="iso level (default 0.5)")
@@ -96,7 +97,30 @@ def _read_points(path, with_walls=False):
         raise _BadInput("particle file has no %spoints: %s" % ("fluid (tag 0) " if walls else "", path))
     if not np.all(np.isfinite(pts)):
         raise _BadInput("particle file has NaN/infinite coordinates: %s" % path)
-    return pts, walls
+    return pts, walls, _run_dx(data, path)
+
+
+def _run_dx(data, path):
+    """(dx, where from) of a file `sph run` wrote: its field data "dx", else the "dx" of the summary.json of
+    its run folder (the file's folder or the one above: particles/particles_NNNN.vtp, last_good.vtp); else
+    None. A guess from the points would be too small once a 3D flow has moved (the median nearest-neighbour
+    distance of a dam break at dx = 0.01 after impact: 0.0074, which meshed 1 % of its volume)."""
+    import json
+
+    fd = getattr(data, "field_data", None)
+    if fd is not None and "dx" in fd and np.size(fd["dx"]) == 1 and float(np.ravel(fd["dx"])[0]) > 0:
+        return float(np.ravel(fd["dx"])[0]), "the run's, from the file"
+    here = os.path.dirname(os.path.abspath(path))
+    for folder in (here, os.path.dirname(here)):
+        f = os.path.join(folder, "summary.json")
+        try:
+            with open(f) as fh:
+                dx = float(json.load(fh)["dx"])
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+        if dx > 0:
+            return dx, "the run's, from %s" % f
+    return None
 
 
 def main_surface(argv=None) -> int:
@@ -107,16 +131,19 @@ def main_surface(argv=None) -> int:
     try:
         a = _parser().parse_args(argv)
         _check(a)
-        pts, walls = _read_points(a.particles, a.with_walls)
+        pts, walls, run_dx = _read_points(a.particles, a.with_walls)
         if a.radius is not None:
-            dx = 2.0 * a.radius
+            dx, source = 2.0 * a.radius, "--radius"
         elif a.dx is not None:
-            dx = a.dx
+            dx, source = a.dx, "--dx"
+        elif run_dx is not None:
+            dx, source = run_dx
         else:
             try:
                 dx = estimate_dx(pts)
             except ValueError as exc:
                 raise _BadInput(str(exc)) from None
+            source = "estimated: the median nearest-neighbour distance; --dx gives the spacing"
         try:
             mesh = surface_from_particles(pts, dx, spacing=a.spacing, iso=a.iso,
                                           method="colour" if a.method == "color" else a.method,
@@ -138,8 +165,8 @@ def main_surface(argv=None) -> int:
         raise
     kind = "lines" if mesh.n_lines else "triangles"
     left = " (%d wall particles left out: tag != 0; --with-walls keeps them)" % walls if walls else ""
-    print("sph surface: %d particles%s, dx=%.4g -> %d %s, %d points: %s"
-          % (len(pts), left, dx, mesh.n_cells, kind, mesh.n_points, a.out))
+    print("sph surface: %d particles%s, dx=%.4g (%s) -> %d %s, %d points: %s"
+          % (len(pts), left, dx, source, mesh.n_cells, kind, mesh.n_points, a.out))
     return 0
 
 
