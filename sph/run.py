@@ -54,6 +54,22 @@ class Progress:
             self.stream.write("\n")
 
 
+def verlet_viscous_hint(scene, sim):
+    """A line for an unstable run with the default integrator "verlet" and viscosity, when the viscous number
+    nu dt/h^2 of its last step is >= 0.01: the leapfrog (Monaghan 1989) grows its parasitic mode under
+    strong viscosity below the viscous limit (cfl_viscous = 0.125): a periodic Poiseuille channel went
+    unstable at nu dt/h^2 = 0.08 and 0.03 and with cfl_viscous = 0.05, ran at 0.02, and ran with "symplectic"
+    (a new user's scene, session 19). Else ""."""
+    if scene["numerics"]["integrator"] != "verlet" or scene["physics"]["viscosity"] == "none" or not sim.dt:
+        return ""
+    fo = scene["fluid"]["nu"] * sim.dt / scene.h ** 2
+    if fo < 0.01:
+        return ""
+    return (f"{scene.name}: note: the integrator is \"verlet\", whose leapfrog mode grows under strong "
+            f"viscosity (nu dt/h^2 = {fo:.3g} at the last step); numerics.integrator = \"symplectic\" (or \"kdk\" "
+            "with summation density) is stable there")
+
+
 def output_times(scene):
     t_end = scene["numerics"]["t_end"]
     dt = scene["output"]["interval"] or t_end / 50
@@ -208,6 +224,9 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
             io.write_vtp(out / "last_good.vtp", io.particles_polydata(last_good["P"], scene.dx))
         diag.append(sim.diagnostics_row())
         print(f"\n{scene.name}: UNSTABLE: {e}", file=sys.stderr)
+        hint = verlet_viscous_hint(scene, sim)
+        if hint:
+            print(hint, file=sys.stderr)
     except KeyboardInterrupt:  # Ctrl-C: the outputs so far, and a summary that says so; then stop the caller
         status, reason = "interrupted", f"interrupted at step {sim.steps}, t = {sim.t:.6g} s"
         if sim.stats is not None:  # None: stopped before the first evaluation (while compiling)

@@ -60,3 +60,21 @@ def test_a_run_that_must_compile_says_so_first(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(sph.run, "is_compiled", lambda name: False)  # as on a machine with an empty cache
     run_scene(_scene(), tmp_path / "b", progress=True)
     assert "folder_tank: compiling the step for this scene's terms" in capsys.readouterr().err
+
+
+def test_an_unstable_viscous_verlet_run_names_the_integrator():
+    """The default integrator "verlet" grows its parasitic mode under strong viscosity well inside
+    cfl_viscous; an unstable run with nu dt/h^2 >= 0.01 says so, and names the stable choice."""
+    from types import SimpleNamespace
+
+    from sph.run import verlet_viscous_hint
+
+    d = json.loads(json.dumps(TANK))
+    d["fluid"] = {"nu": 0.01}
+    d["physics"]["viscosity"] = "morris_1997"
+    scene = scene_from_dict(d, name="folder_tank")
+    dt = 0.04 * scene.h ** 2 / 0.01  # nu dt/h^2 = 0.04
+    assert '"symplectic"' in verlet_viscous_hint(scene, SimpleNamespace(dt=dt))
+    assert verlet_viscous_hint(scene, SimpleNamespace(dt=dt / 10)) == ""  # 0.004: not this
+    d["numerics"]["integrator"] = "symplectic"
+    assert verlet_viscous_hint(scene_from_dict(d, name="folder_tank"), SimpleNamespace(dt=dt)) == ""
