@@ -273,7 +273,9 @@ def format_table(res):
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="sph bench", description=__doc__.split("\n")[0])
     ap.add_argument("--json", help="write the results as JSON to this file")
-    ap.add_argument("--quick", action="store_true", help="100k only, fewer repeats, no compile timing")
+    ap.add_argument("--quick", action="store_true",
+                    help="the term tables at 100k only, fewer repeats, no compile timing; the step tables at "
+                         "1k-100k in 2D and 1k-10k in 3D, the flow at a/dx 40")
     ap.add_argument("--no-compile", action="store_true", help="skip the compile-time subprocesses")
     ap.add_argument("--no-surface", action="store_true", help="skip the free-surface (marching cubes) benchmark")
     ap.add_argument("--device", choices=("cpu", "cuda"), default="cpu",

@@ -89,7 +89,9 @@ def scaling(n_2d=N_2D, n_3d=N_3D, threads=(1, 2), blocks=5, log=print):
     for dim in (2, 3):
         for th in threads:
             r = [x for x in rows if x["dim"] == dim and x["threads"] == th]
-            for clock in ("ms_per_step", "cpu_ms_per_step") if len(r) >= 2 else ():
+            if len(r) == 2:  # a line through two points: no error, nothing to fit (--quick's 3D)
+                log(f"  {dim}D threads={th}: fixed cost per step not fitted (2 sizes; it needs 3 or more)")
+            for clock in ("ms_per_step", "cpu_ms_per_step") if len(r) >= 3 else ():
                 a, b, ea = fit_fixed_cost([x["n_total"] for x in r], [x[clock] for x in r])
                 fits.append({"dim": dim, "threads": th, "clock": clock[:-12] or "wall", "fixed_us": a * 1e3,
                              "fixed_us_stderr": ea * 1e3, "ns_per_particle_step": b * 1e6})
