@@ -23,7 +23,7 @@ import pandas as pd
 
 from . import checkpoint, io
 from .probes import Probes
-from .scheme import is_compiled, step_key
+from .scheme import is_compiled
 from .state import wall_offsets
 from .device import new_simulation
 from .integrate import Unstable, run
@@ -110,7 +110,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     for face, off in wall_offsets(scene):  # a domain that is not a whole number of dx long (sph.state.wall_offsets)
         print(f"{scene.name}: note: the wall {face}'s first particle layer sits {off:.2f} dx behind its face, not "
               f"0.5 (the domain is not a whole number of dx = {scene.dx:.4g} m long on that axis)", file=sys.stderr)
-    if progress and resume is None and scene["numerics"]["device"] == "cpu" and not is_compiled(step_key(scene)):
+    if progress and resume is None and scene["numerics"]["device"] == "cpu" and not is_compiled(sim.mod.__name__):
         print(f"{scene.name}: compiling the step for this scene's terms (its first run on this machine: up to a "
               "minute or two; the machine code is cached for the next run)", file=sys.stderr)
     threads_before = numba.get_num_threads()  # the caller's (a sweep's share of the cores); restored at the end
