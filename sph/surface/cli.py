@@ -108,8 +108,9 @@ def _run_dx(data, path):
     import json
 
     fd = getattr(data, "field_data", None)
-    if fd is not None and "dx" in fd and np.size(fd["dx"]) == 1 and float(np.ravel(fd["dx"])[0]) > 0:
-        return float(np.ravel(fd["dx"])[0]), "the run's, from the file"
+    own = np.ravel(fd["dx"]) if fd is not None and "dx" in fd else ()
+    if len(own) == 1 and own[0] > 0:
+        return float(own[0]), "the run's, from the file"
     here = os.path.dirname(os.path.abspath(path))
     for folder in (here, os.path.dirname(here)):
         f = os.path.join(folder, "summary.json")
