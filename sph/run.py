@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import numba
+import numpy as np
 import pandas as pd
 
 from . import checkpoint, io
@@ -68,6 +69,21 @@ def verlet_viscous_hint(scene, sim):
     return (f"{scene.name}: note: the integrator is \"verlet\", whose leapfrog mode grows under strong "
             f"viscosity (nu dt/h^2 = {fo:.3g} at the last step); numerics.integrator = \"symplectic\" (or \"kdk\" "
             "with summation density) is stable there")
+
+
+def summation_surface_hint(scene, sim, info):
+    """A line for a run with summation density stopped by the density guard on a particle below rho0:
+    rho = sum_j m_j W_ij misses the part of the support beyond a free surface, so a surface particle starts
+    at ~0.8 rho0 (a tank at rest at 20 across: 0.79 rho0, stopped at step 0; a new user's scene, session 20).
+    Else ""."""
+    if scene["physics"]["density"] != "summation" or info.get("quantity") != "density_error":
+        return ""
+    k = np.flatnonzero(np.isin(sim.P.ids, info.get("ids", [])))
+    if not k.size or sim.P.rho[k[0]] >= scene["fluid"]["rho0"]:
+        return ""
+    return (f"{scene.name}: note: the density is \"summation\", which is {sim.P.rho[k[0]] / scene['fluid']['rho0']:.2f} "
+            "rho0 at this particle: at a free surface the kernel support is cut and the sum misses its part beyond "
+            "the surface; physics.density = \"continuity\" is the model for a free-surface flow")
 
 
 def output_times(scene):
@@ -224,9 +240,9 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
             io.write_vtp(out / "last_good.vtp", io.particles_polydata(last_good["P"], scene.dx))
         diag.append(sim.diagnostics_row())
         print(f"\n{scene.name}: UNSTABLE: {e}", file=sys.stderr)
-        hint = verlet_viscous_hint(scene, sim)
-        if hint:
-            print(hint, file=sys.stderr)
+        for hint in (verlet_viscous_hint(scene, sim), summation_surface_hint(scene, sim, e.info)):
+            if hint:
+                print(hint, file=sys.stderr)
     except KeyboardInterrupt:  # Ctrl-C: the outputs so far, and a summary that says so; then stop the caller
         status, reason = "interrupted", f"interrupted at step {sim.steps}, t = {sim.t:.6g} s"
         if sim.stats is not None:  # None: stopped before the first evaluation (while compiling)

@@ -78,3 +78,27 @@ def test_an_unstable_viscous_verlet_run_names_the_integrator():
     assert verlet_viscous_hint(scene, SimpleNamespace(dt=dt / 10)) == ""  # 0.004: not this
     d["numerics"]["integrator"] = "symplectic"
     assert verlet_viscous_hint(scene_from_dict(d, name="folder_tank"), SimpleNamespace(dt=dt)) == ""
+
+
+def test_a_summation_run_stopped_below_rho0_names_the_free_surface():
+    """Summation density starts a free surface's particles at ~0.8 rho0 (the support cut there), and the density
+    guard stops such a run at step 0: the line after it names the cause and the continuity density. Not for a
+    particle above rho0, another guard, or continuity density."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from sph.run import summation_surface_hint
+
+    d = json.loads(json.dumps(TANK))
+    d["physics"]["density"] = "summation"
+    scene = scene_from_dict(d, name="folder_tank")
+    rho0 = scene["fluid"]["rho0"]
+    sim = SimpleNamespace(P=SimpleNamespace(ids=np.array([7, 3]), rho=np.array([rho0, 0.79 * rho0])))
+    info = {"quantity": "density_error", "ids": [3]}
+    hint = summation_surface_hint(scene, sim, info)
+    assert "0.79 rho0" in hint and 'physics.density = "continuity"' in hint
+    assert summation_surface_hint(scene, sim, dict(info, ids=[7])) == ""  # at rho0: not a cut support
+    assert summation_surface_hint(scene, sim, dict(info, quantity="escape")) == ""
+    d["physics"]["density"] = "continuity"
+    assert summation_surface_hint(scene_from_dict(d, name="folder_tank"), sim, info) == ""
