@@ -7,8 +7,11 @@ pressure  p(x) = sum_f (p_f + rho_f g.(x - x_f)) W(x - x_f) V_f / sum_f W(x - x_
           extrapolation, eq. 27), so a sensor on a wall face, sampled from the fluid side as experiments
           mount them, reads rho g depth in a tank at rest.
 height    the highest point of the vertical line above `point` where the kernel-summed fluid fraction
-          c(x) = sum_f V_f W(x - x_f) is >= 1/2 (the edge of the particles' volumes), linearly interpolated
-          between samples dx/8 apart; "vertical" is against gravity (the last axis without gravity).
+          c(x) = sum_f V_f W(x - x_f) / (1 - sum_w V_w W(x - x_w)) is >= 1/2 (the edge of the particles'
+          volumes), linearly interpolated between samples dx/8 apart; "vertical" is against gravity (the
+          last axis without gravity). The wall particles w take their part of the support out of the
+          normalisation, so a gauge on a wall face reads the depth there (without it a gauge on the face of a
+          tank 1 m deep read 0: the fluid fills half its support).
 A sample is taken after the first step that reaches each multiple of `output.probe_interval` (0: at every
 output time), at that step's own time: sampling never shortens a step.
 """
@@ -48,16 +51,21 @@ def _sampler(kernel):
         return num / den if den > 0.0 else math.nan
 
     @njit
-    def fraction(x, pos, vol, cand, norm, H):
-        c = 0.0
+    def fraction(x, pos, vol, fl, cand, norm, H):
+        cf = cw = 0.0
         for i in cand:
             r2 = 0.0
             for k in range(x.size):
                 d = x[k] - pos[k, i]
                 r2 += d * d
             if r2 < H * H:
-                c += f(math.sqrt(r2) / H) * vol[i]
-        return c * norm
+                w = f(math.sqrt(r2) / H) * vol[i]
+                if fl[i] > 0.0:
+                    cf += w
+                else:
+                    cw += w
+        # of the support's part outside the walls (1 away from them; ~1/2 on a face, 1/4 in a corner)
+        return cf * norm / max(1.0 - cw * norm, 0.1)
 
     _samplers[kernel] = (pressure, fraction)
     return _samplers[kernel]
@@ -122,19 +130,19 @@ class Probes:
         """Highest point of the line where the fluid fraction is >= 1/2, searched from the top down."""
         a, H = self.axis, self.H
         others = [k for k in range(foot.size) if k != a]
-        near = P.fl > 0
+        near = np.ones(P.fl.size, dtype=np.bool_)  # fluid and walls (the walls' part of the support)
         for k in others:
             near &= np.abs(P.pos[k] - foot[k]) < H
         cand = np.flatnonzero(near)
-        if cand.size == 0:
+        if not (P.fl[cand] > 0).any():
             return 0.0
         step = self.scene.dx / 8
         x = foot.copy()
-        y = min(self.top, float(P.pos[a, cand].max()) + H)
+        y = min(self.top, float(P.pos[a, cand[P.fl[cand] > 0]].max()) + H)
         c_above = 0.0
         while y > foot[a]:
             x[a] = y
-            c = fraction(x, P.pos, vol, cand, self.norm, H)
+            c = fraction(x, P.pos, vol, P.fl, cand, self.norm, H)
             if c >= 0.5:
                 return y - foot[a] + step * (c - 0.5) / (c - c_above) if y < self.top else y - foot[a]
             c_above, y = c, y - step

@@ -1,5 +1,5 @@
 """Probes on a tank at rest: pressure sensors read rho g depth within 1 % (on the side walls' faces, on the
-floor's face and inside the fluid) and a height gauge the water depth within dx/2, at the hydrostatic start
+floor's face and inside the fluid) and height gauges (inside, and on the walls' faces) the water depth within dx/2, at the hydrostatic start
 and over the run (time mean: the weakly compressible tank rings acoustically, period ~4 depth/c0);
 probes.csv holds every sample, and a resumed run keeps its samples.
 
@@ -29,6 +29,8 @@ TANK = {
         {"name": "floor", "kind": "pressure", "point": [0.2, 0.0]},        # floor face, depth 0.20 m
         {"name": "inside", "kind": "pressure", "point": [0.13, 0.07]},     # in the fluid, depth 0.13 m
         {"name": "gauge", "kind": "height", "point": [0.17, 0.0]},
+        {"name": "gauge_wall", "kind": "height", "point": [0.0, 0.0]},     # on the left wall face (it read 0)
+        {"name": "gauge_wall_r", "kind": "height", "point": [0.4, 0.05]},  # on the right one, 0.05 m up
     ]},
 }
 DEPTHS = {"wall_015": 0.15, "wall_010": 0.10, "floor": 0.20, "inside": 0.13}
@@ -47,6 +49,9 @@ def test_tank_at_rest_and_resume(tmp_path):
         mean = df[name].iloc[1:].mean()
         assert abs(mean / p_ref - 1) <= 0.01, f"{name}: time mean {mean:.1f} vs rho g depth = {p_ref:.1f} Pa"
     assert np.abs(df["gauge"] - DEPTH).max() <= 0.5 * scene.dx, df["gauge"].tolist()
+    # on a wall face the walls' part of the support is out of the fluid fraction's normalisation
+    assert np.abs(df["gauge_wall"] - DEPTH).max() <= 0.5 * scene.dx, df["gauge_wall"].tolist()
+    assert np.abs(df["gauge_wall_r"] - (DEPTH - 0.05)).max() <= 0.5 * scene.dx, df["gauge_wall_r"].tolist()
 
     # resume from the last checkpoint (mid-run): the samples before it come back, those after are redone
     shutil.copytree(tmp_path / "full", tmp_path / "resumed")
