@@ -86,6 +86,24 @@ def summation_surface_hint(scene, sim, info):
             "the surface; physics.density = \"continuity\" is the model for a free-surface flow")
 
 
+def summation_start_note(scene):
+    """A line for a summation-density scene whose start has a pressure (the hydrostatic field under gravity,
+    a block's `pressure`): rho = sum_j m_j W_ij comes from the positions alone, so a lattice starts at the
+    same density everywhere and the pressure is not kept (a closed tank at rest started at p = 0 and rang at
+    up to 0.5 m/s; a new user's scene, session 20). Else ""."""
+    if scene["physics"]["density"] != "summation":
+        return ""
+    g = scene.vector("physics", "gravity")
+    hydro = scene["initial"]["field"] == "hydrostatic" and any(c != 0.0 for c in g)
+    blocks = any(b.get("pressure", 0.0) != 0.0 for b in scene["geometry"]["fluid"])
+    if not (hydro or blocks):
+        return ""
+    what = "the hydrostatic start" if hydro else "the blocks' pressure"
+    return (f"{scene.name}: note: the density is \"summation\" (rho = sum m W, from the positions), so {what} is "
+            "not kept: the particles start at the lattice's density and the flow settles from there (it rings "
+            "acoustically); physics.density = \"continuity\" keeps the initial density")
+
+
 def output_times(scene):
     t_end = scene["numerics"]["t_end"]
     dt = scene["output"]["interval"] or t_end / 50
@@ -126,6 +144,9 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     for face, off in wall_offsets(scene):  # a domain that is not a whole number of dx long (sph.state.wall_offsets)
         print(f"{scene.name}: note: the wall {face}'s first particle layer sits {off:.2f} dx behind its face, not "
               f"0.5 (the domain is not a whole number of dx = {scene.dx:.4g} m long on that axis)", file=sys.stderr)
+    note = summation_start_note(scene) if resume is None else ""
+    if note:
+        print(note, file=sys.stderr)
     if progress and resume is None and scene["numerics"]["device"] == "cpu" and not is_compiled(sim.mod.__name__):
         print(f"{scene.name}: compiling the step for this scene's terms (its first run on this machine: up to a "
               "minute or two; the machine code is cached for the next run)", file=sys.stderr)

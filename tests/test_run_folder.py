@@ -80,6 +80,22 @@ def test_an_unstable_viscous_verlet_run_names_the_integrator():
     assert verlet_viscous_hint(scene_from_dict(d, name="folder_tank"), SimpleNamespace(dt=dt)) == ""
 
 
+def test_a_summation_start_says_the_initial_pressure_is_not_kept():
+    """Summation density takes rho from the positions: a hydrostatic start (gravity) or a block's pressure is
+    lost on the lattice, and the run says so before it starts; not without gravity, or with continuity."""
+    from sph.run import summation_start_note
+
+    d = json.loads(json.dumps(TANK))
+    d["physics"]["density"] = "summation"
+    assert "the hydrostatic start is not kept" in summation_start_note(scene_from_dict(d, name="folder_tank"))
+    d["physics"]["gravity"] = [0.0, 0.0]
+    assert summation_start_note(scene_from_dict(d, name="folder_tank")) == ""
+    d["geometry"]["fluid"][0]["pressure"] = 100.0
+    assert "the blocks' pressure" in summation_start_note(scene_from_dict(d, name="folder_tank"))
+    d["physics"]["density"] = "continuity"
+    assert summation_start_note(scene_from_dict(d, name="folder_tank")) == ""
+
+
 def test_a_summation_run_stopped_below_rho0_names_the_free_surface():
     """Summation density starts a free surface's particles at ~0.8 rho0 (the support cut there), and the density
     guard stops such a run at step 0: the line after it names the cause and the continuity density. Not for a
