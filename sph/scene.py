@@ -198,6 +198,18 @@ def _finish(data, defaults, path, overrides):
     return Scene(data=data, path=path, overrides=ov)
 
 
+def _check_block_pressure(data, err):
+    """A block's `pressure` must have a density in the EOS (sph.eos): p - p_b > -B for Tait (rho -> 0 there),
+    > -rho0 c0^2 for the ideal gas."""
+    ph, rho0 = data["physics"], data["fluid"]["rho0"]
+    floor = ph["p_background"] - rho0 * ph["c0"] ** 2 / (ph["gamma"] if ph["eos"] == "tait" else 1.0)
+    for i, b in enumerate(data["geometry"]["fluid"]):
+        p = b.get("pressure", 0.0) if isinstance(b, dict) else 0.0
+        if isinstance(p, (int, float)) and p <= floor:
+            err("geometry", f"fluid[{i}].pressure", f"{p:g} Pa is at or below {floor:g} Pa, where the {ph['eos']} "
+                f"equation of state's density reaches 0 (rho0 = {rho0:g}, c0 = {ph['c0']:g}, p_background = {ph['p_background']:g})")
+
+
 def _check(data, defaults, file, overridden=()):
     def err(sec, key, msg):  # a value given by --set is blamed on --set, not on the file
         raise SceneError(f"--set {sec}.{key}" if f"{sec}.{key}" in overridden else file, sec, key, msg)
@@ -290,9 +302,19 @@ def _check(data, defaults, file, overridden=()):
                 f"of dx = {dx:g} m, got {n:g}")
         if n < 2:
             err("numerics", "resolution", f"dx = {dx:g} m leaves fewer than 2 particles across axis {'xyz'[ax]}")
+    from .kernels import support_radius
+
+    H = support_radius(nu["kernel"], nu["h_over_dx"] * dx)
+    need = wall_layer_count(0, H, dx)
+    if 0 < g["wall_layers"] < need:
+        err("geometry", "wall_layers", f"{g['wall_layers']} (layers of dx) covers {g['wall_layers']} dx of the kernel support's "
+            f"{H / dx:.3g} dx: a fluid particle at a wall would see past it (and be drawn through); at least {need} "
+            "(0 gives that many)")
+    if nu["dt_collapse"] >= 1.0:
+        err("numerics", "dt_collapse", f"must be < 1 (the run stops when dt falls below this fraction of its first "
+            f"dt), got {nu['dt_collapse']:g}")
+    _check_block_pressure(data, err)
     if any(isinstance(b, dict) and "packing" in b for b in g["obstacles"]):
         from . import ring_packing
-        from .kernels import support_radius
 
-        H = support_radius(nu["kernel"], nu["h_over_dx"] * dx)
         ring_packing.check(data, dx, wall_layer_count(g["wall_layers"], H, dx), err)

@@ -120,6 +120,25 @@ def _corners(block):
     return [c - r, c + r]
 
 
+def _check_obstacle_extent(scene, lo, hi):
+    """SceneError for an obstacle that reaches across the boundary of a periodic axis: its lattice points
+    beyond the domain are not wrapped round to its other side (its image there would be fluid). A box that
+    spans the whole axis (a conveyor belt, sph.moving_obstacles) is its own image and is allowed."""
+    from .scene import SceneError
+
+    per = list(scene["geometry"]["periodic"]) + [False] * 3
+    for i, b in enumerate(scene["geometry"]["obstacles"]):
+        a, c = _corners(b)
+        for k in range(scene.dim):
+            if not per[k] or (b["kind"] == "box" and a[k] <= lo[k] and c[k] >= hi[k]):
+                continue
+            if a[k] < lo[k] - 1e-12 or c[k] > hi[k] + 1e-12:
+                raise SceneError(scene.path, "geometry", f"obstacles[{i}]",
+                                 f"reaches across the periodic axis {'xyz'[k]}'s boundary ({a[k]:g} to {c[k]:g} m, "
+                                 f"the domain {lo[k]:g} to {hi[k]:g} m): an obstacle is not wrapped round a periodic "
+                                 "axis; keep it inside the domain on that axis (or span it whole, a box)")
+
+
 def polar_stretch(block, d):
     """f = r_s/R of a polar-mode drop in the directions d (dim, n) from its centre: 1 + eps cos(n theta) in
     2D, 1 + eps P_n(cos theta) in 3D (theta from the z axis: the axisymmetric spherical harmonic Y_n0)."""
@@ -276,9 +295,17 @@ def build_particles(scene):
     check_memory(scene, np.floor((hi - lo) / dx + shift_lo + shift_hi + 1e-9))
     pts = lattice(lo - shift_lo * dx, hi + shift_hi * dx, dx)
     inner = np.all((pts >= lo[:, None]) & (pts <= hi[:, None]), axis=0)
-    for b in g["obstacles"]:  # wall blocks inside the domain: their lattice points (outside the shape when
-        if not ring_packing.is_rings(b):  # inside = false) are wall particles
-            inner &= _inside_block(pts, b) != b.get("inside", True)
+    _check_obstacle_extent(scene, lo, hi)
+    for i, b in enumerate(g["obstacles"]):  # wall blocks inside the domain: their lattice points (outside the
+        if not ring_packing.is_rings(b):  # shape when inside = false) are wall particles
+            walls = _inside_block(pts, b) == b.get("inside", True)
+            if not (walls & inner).any():
+                from .scene import SceneError
+
+                raise SceneError(scene.path, "geometry", f"obstacles[{i}]",
+                                 f"no lattice point of the domain lies in it at dx = {dx:g} m, so it would make no "
+                                 "wall particle (it is outside the domain, or thinner than dx)")
+            inner &= ~walls
     ring_obstacles = any(ring_packing.is_rings(b) for b in g["obstacles"])
     # a ring obstacle's lattice points inside the domain are neither wall nor fluid (dropped)
     no_fluid = ring_packing.in_ring_obstacle(pts, g["obstacles"])

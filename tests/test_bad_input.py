@@ -41,6 +41,14 @@ t_end = 0.01
 PROBE = '\n[[output.probes]]\nname = "p1"\nkind = "pressure"\npoint = [0.0, 0.05]\n'
 
 
+OBSTACLE = """
+[[geometry.obstacles]]
+kind = "box"
+min = {}
+max = {}
+"""
+
+
 def _edit(text, old, new):
     assert old in text, old
     return text.replace(old, new, 1)
@@ -123,6 +131,18 @@ SCENES = [
                                       "c0 = 15.0", 'c0 = 15.0\nwall_slip = "free_slip"'),
      ["wall_velocity", "no_slip"]),
     ("probe_wrong_dimension", GOOD + PROBE.replace("[0.0, 0.05]", "[0.0, 0.05, 0.0]"), ["probes[0].point", "expected 2"]),
+    # Wendland C2 at h = 1.3 dx: a support of 2.6 dx needs 3 layers
+    ("wall_layers_below_the_support", _edit(GOOD, 'walls = ["x-", "x+", "y-"]', 'walls = ["x-", "x+", "y-"]\nwall_layers = 2'),
+     ["wall_layers", "2.6 dx", "at least 3"]),
+    ("dt_collapse_not_below_1", _edit(GOOD, "t_end = 0.01", "t_end = 0.01\ndt_collapse = 2.0"), ["dt_collapse", "must be < 1"]),
+    ("block_pressure_below_the_eos", _edit(GOOD, "max = [0.1, 0.2]", "max = [0.1, 0.2]\npressure = -1e6"),
+     ["fluid[0].pressure", "density reaches 0"]),
+    ("obstacle_without_a_lattice_point", GOOD + OBSTACLE.format("[0.301, 0.101]", "[0.304, 0.104]"),
+     ["obstacles[0]", "no lattice point", "no wall particle"]),
+    ("obstacle_outside_the_domain", GOOD + OBSTACLE.format("[0.5, 0.1]", "[0.6, 0.2]"), ["obstacles[0]", "no lattice point"]),
+    ("obstacle_across_a_periodic_boundary",
+     _edit(GOOD, 'walls = ["x-", "x+", "y-"]', 'walls = ["y-"]\nperiodic = [true, false]') + OBSTACLE.format("[0.35, 0.1]", "[0.45, 0.2]"),
+     ["obstacles[0]", "periodic axis x", "not wrapped"]),
 ]
 
 
