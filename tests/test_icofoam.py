@@ -143,3 +143,16 @@ def test_cavity_icofoam_matches_ghia(openfoam):
     row = of.run_icofoam(CASES / "cavity_2d.toml", 50, progress=False)
     assert row["status"] == "ok", row["status_reason"]
     assert row["m_centreline_rms"] < 0.01
+
+
+def test_the_interfoam_recipes_refuse_a_scene_with_obstacles():
+    """The interFoam recipes mesh the domain's box: an obstacle would be left out without a word (a new user's
+    dam break with a box in it was meshed as one hex over the domain), so such a scene is refused."""
+    from validation.openfoam.case import case_kind
+
+    assert case_kind(scene("dam_break_2d", 10)) == "dam_break"
+    s = scene("dam_break_2d", 10, **{"geometry.obstacles": [{"kind": "box", "min": [0.2, 0.0], "max": [0.22, 0.02]}]})
+    with pytest.raises(CaseError, match="obstacles"):
+        case_kind(s)
+    with pytest.raises(CaseError, match="no interFoam recipe"):
+        case_kind(scene("cavity_2d", 10))

@@ -46,9 +46,13 @@ class CaseError(ValueError):
 
 
 def case_kind(scene):
-    """'dam_break' | 'droplet' | 'poiseuille' from the scene name."""
+    """'dam_break' | 'droplet' | 'poiseuille' from the scene name; CaseError for a scene with obstacles (the
+    recipes mesh the domain's box only: an obstacle would be left out without a word)."""
     for kind in ("dam_break", "droplet", "poiseuille"):
         if scene.name.startswith(kind):
+            if scene["geometry"]["obstacles"]:
+                raise CaseError(f"case {scene.name!r} has geometry.obstacles, which the interFoam recipes do not "
+                                "mesh (they mesh the domain's box)")
             return kind
     raise CaseError(f"no interFoam recipe for case {scene.name!r} (expected dam_break*, droplet* or poiseuille*)")
 
