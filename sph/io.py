@@ -12,6 +12,15 @@ from pathlib import Path
 import numpy as np
 
 
+def _umask():
+    m = os.umask(0)  # reading the umask sets it: once, at import (it is process-wide)
+    os.umask(m)
+    return m
+
+
+UMASK = _umask()
+
+
 @contextmanager
 def atomic_path(path, suffix=""):
     """Yield a temporary path beside `path`; on success it replaces `path`."""
@@ -21,6 +30,7 @@ def atomic_path(path, suffix=""):
     os.close(fd)
     try:
         yield Path(tmp)
+        os.chmod(tmp, 0o666 & ~UMASK)  # mkstemp makes it 0600: the file gets the mode open() would give it
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -118,3 +118,18 @@ def test_a_summation_run_stopped_below_rho0_names_the_free_surface():
     assert summation_surface_hint(scene, sim, dict(info, quantity="escape")) == ""
     d["physics"]["density"] = "continuity"
     assert summation_surface_hint(scene_from_dict(d, name="folder_tank"), sim, info) == ""
+
+
+def test_output_files_get_the_umask_mode(tmp_path):
+    """Outputs are written through a temporary file (mkstemp, mode 0600) and os.replace: the file ends with the
+    mode open() would give it (0644 under umask 022), so others can read a shared runs folder."""
+    import os
+
+    from sph import io
+
+    io.write_json(tmp_path / "a.json", {"x": 1})
+    assert (tmp_path / "a.json").stat().st_mode & 0o777 == 0o666 & ~io.UMASK
+    old = os.umask(0o022)
+    os.umask(old)
+    if old == 0o022:
+        assert (tmp_path / "a.json").stat().st_mode & 0o777 == 0o644
