@@ -182,8 +182,13 @@ class Simulation:
         self.integrator(self, dt, timings)
 
     def diagnostics_row(self):
+        """One row of diagnostics.csv: dt and dt_limit are the last step's (at an output time its limit is
+        "output": it was shortened to land there); dt_next and dt_next_limit the step the state calls for
+        (sph.timestep.time_step of its umax, amax), the limit that governs the run there."""
         s = self.stats
-        row = dict(t=self.t, step=self.steps, dt=self.dt or 0.0, dt_limit=self.dt_limit, ekin=s["ekin"],
+        dt_next, limit_next = time_step(self.scene, s["umax"], s["amax"])
+        row = dict(t=self.t, step=self.steps, dt=self.dt or 0.0, dt_limit=self.dt_limit, dt_next=dt_next,
+                   dt_next_limit=limit_next, ekin=s["ekin"],
                    mass=s["mass"], density_error=s["density_error"], umax=s["umax"], amax=s["amax"],
                    n_fluid=self.P.n_fluid, n_wall=self.P.n - self.P.n_fluid)
         for k in range(self.dim):

@@ -2,7 +2,8 @@
 
 Writes into out_dir: `particles/particles_NNNN.vtp` + `particles.pvd` (every output interval),
 `surface/surface_NNNN.vtp` + `surface.pvd` when `output.surface` is set, `diagnostics.csv` (t, dt and
-its limit, kinetic energy, momentum, mass, max |rho/rho0 - 1|, max speed, counts) and `summary.json`
+its limit (at an output time "output": the step landed there), the step the state calls for and its limit
+(dt_next, dt_next_limit), kinetic energy, momentum, mass, max |rho/rho0 - 1|, max speed, counts) and `summary.json`
 (case, dim, counts, steps, wall time, compile time, status "ok" | "unstable" | "interrupted", the reason, the
 scene). A run stopped by Ctrl-C writes what it has, with status "interrupted", and raises KeyboardInterrupt again.
 A fresh run into the folder of an earlier one first removes that run's files (`clear_previous_run`).

@@ -133,3 +133,16 @@ def test_output_files_get_the_umask_mode(tmp_path):
     os.umask(old)
     if old == 0o022:
         assert (tmp_path / "a.json").stat().st_mode & 0o777 == 0o644
+
+
+def test_diagnostics_give_the_limit_that_governs_the_run(tmp_path):
+    """At an output time the last step was shortened to land there (dt_limit "output"); dt_next and
+    dt_next_limit give the step the state calls for and the limit that sets it (a new user found "output" on
+    every row)."""
+    from sph.timestep import LIMITS
+
+    run_scene(_scene(), tmp_path, progress=False)
+    d = pd.read_csv(tmp_path / "diagnostics.csv")
+    assert (d["dt_limit"].iloc[1:] == "output").any()
+    assert set(d["dt_next_limit"]) <= set(LIMITS) - {"output"}
+    assert (d["dt_next"] > 0).all() and (d["dt_next"].iloc[1:] >= d["dt"].iloc[1:] * (1 - 1e-12)).any()
