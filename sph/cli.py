@@ -141,6 +141,8 @@ COMMANDS = {"run": _run, "surface": _surface, "bench": _bench, "foam": _foam, "v
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     if not argv or argv[0] in ("-h", "--help") or argv[0] not in COMMANDS:
+        if argv and argv[0] not in ("-h", "--help"):
+            print(f"sph: error: unknown command {argv[0]!r}", file=sys.stderr)
         print("usage: sph {" + ",".join(COMMANDS) + "} ...\n"
               "  run SCENE.toml [--set section.key=value ...] [--out DIR]   run one scene\n"
               "  run --resume DIR                                           continue a run from DIR/checkpoint.npz\n"

@@ -272,3 +272,34 @@ def check(sim):
         raise Unstable(f"time step collapsed: dt = {sim.dt:.3g} s < {nu['dt_collapse']:g} x initial "
                        f"dt {sim.dt0:.3g} s at step {sim.steps}, t = {sim.t:.6g} s "
                        f"(limit: {sim.dt_limit})", quantity="dt_collapse", value=sim.dt, ids=[], **where)
+
+
+def wrapped_positions(sim, ok):
+    """(rel, boxsize) of the particles `ok` for scipy's cKDTree: positions from the domain's lower corner,
+    wrapped into [0, L) on a periodic axis (boxsize L there: distances wrap), shifted to >= 0 on the others
+    (boxsize large enough not to wrap)."""
+    box = np.where(sim.periodic[: sim.dim], sim.length[: sim.dim], 0.0)
+    rel = sim.P.pos[:, ok] - sim.lo[: sim.dim, None]
+    span = np.ptp(rel, axis=1) if rel.size else np.ones(sim.dim)
+    boxsize = np.where(box > 0, box, 10.0 * (span + 1.0))
+    rel = np.where(box[:, None] > 0, np.mod(rel, np.where(box > 0, box, 1.0)[:, None]),
+                   rel - rel.min(axis=1, keepdims=True))
+    return rel, boxsize
+
+
+PAIRED_NOTE = 0.25  # the hard cases' bound: a spray pairs up to 22 %, a tensile collapse of the bulk more
+
+
+def paired_fraction(sim):
+    """The fraction of the fluid particles whose nearest fluid neighbour is closer than dx/2 (pairing: the
+    tensile instability of a kernel, e.g. the cubic spline at h = 1.5 dx), or nan with fewer than 2."""
+    from scipy.spatial import cKDTree
+
+    P = sim.P
+    f = (P.fl > 0) & np.isfinite(P.pos).all(axis=0)
+    if f.sum() < 2:
+        return float("nan")
+    rel, boxsize = wrapped_positions(sim, f)
+    d1 = cKDTree(rel.T, boxsize=boxsize).query(rel.T, k=2)[0][:, 1]
+    return float((d1 < 0.5 * sim.scene.dx).mean())
+

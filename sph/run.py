@@ -28,6 +28,7 @@ from .probes import Probes
 from .scheme import is_compiled
 from .state import wall_offsets
 from .device import new_simulation
+from .guards import PAIRED_NOTE, paired_fraction
 from .integrate import Unstable, run
 from .threads import threads_for
 
@@ -274,6 +275,11 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
         if prog is not None:
             prog.close()
     wall = time.perf_counter() - t0 + wall_before
+    paired = paired_fraction(sim) if sim.stats is not None else float("nan")
+    if paired > PAIRED_NOTE:
+        print(f"{scene.name}: note: {paired:.0%} of the fluid particles end with a neighbour closer than dx/2: "
+              f"the kernel's pairing (tensile) instability ({scene['numerics']['kernel']} at h = "
+              f"{scene['numerics']['h_over_dx']:g} dx); the Wendland kernels are free of it", file=sys.stderr)
     io.write_csv(out / "diagnostics.csv", pd.DataFrame(diag))
     if probes:
         if status == "ok":
@@ -288,6 +294,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
         "scene": scene.to_dict(),
         "particle_steps_per_s": sim.P.n_fluid * sim.steps / max(wall - sim.compile_time, 1e-9),
         "threads": run_threads,
+        "paired_fraction": None if math.isnan(paired) else paired,
         "checkpoints_written": ckpt.count,
         "resumed": resumed,
     }

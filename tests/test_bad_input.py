@@ -206,6 +206,19 @@ CLI = [
     ("resume_with_set", lambda s, o: ["run", "--resume", str(o.parent), "--set", "numerics.cfl=0.1"], ["give no scene file or --set"]),
     ("resolution_too_large", lambda s, o: ["run", str(s), "--set", "numerics.resolution=1e6", "--out", str(o)],
      ["[numerics] resolution", "lattice points", "GiB of memory", "GiB available"]),
+    ("unknown_command", lambda s, o: ["frobnicate", str(s)], ["unknown command 'frobnicate'", "usage: sph"]),
+    ("analysis_taylor_green_without_the_vortex",
+     lambda s, o: ["run", str(s), "--set", 'validation.analysis="taylor_green"', "--out", str(o)],
+     ["analysis taylor_green", "initial.field"]),
+    ("analysis_poiseuille_without_a_channel",
+     lambda s, o: ["run", str(s), "--set", 'validation.analysis="poiseuille"', "--out", str(o)],
+     ["analysis poiseuille", "body_force"]),
+    ("analysis_impact_without_sensors",
+     lambda s, o: ["run", str(s), "--set", 'validation.analysis="impact"', "--out", str(o)],
+     ["analysis impact", "sensor_"]),
+    ("analysis_dam_break_without_gravity",
+     lambda s, o: ["run", str(s), "--set", "physics.gravity=[0.0, 0.0]", "--set", 'validation.analysis="dam_break"',
+                   "--out", str(o)], ["analysis dam_break", "gravity"]),
 ]
 
 

@@ -146,3 +146,28 @@ def test_diagnostics_give_the_limit_that_governs_the_run(tmp_path):
     assert (d["dt_limit"].iloc[1:] == "output").any()
     assert set(d["dt_next_limit"]) <= set(LIMITS) - {"output"}
     assert (d["dt_next"] > 0).all() and (d["dt_next"].iloc[1:] >= d["dt"].iloc[1:] * (1 - 1e-12)).any()
+
+
+def test_a_paired_end_state_is_said(tmp_path, capsys):
+    """The cubic spline at h = 1.5 dx pairs a tank's particles (73 % within dx/2 by t = 2 s, a new user's
+    tank): summary.json gives the fraction and the run says so above 25 %. Checked cheaply: a tank at rest on
+    its lattice (0), the note with the fraction stubbed at 0.5, and the fraction of a state where every fluid
+    particle is put 0.1 dx from another (1)."""
+    import numpy as np
+
+    import sph.run
+
+    summary, sim = run_scene(_scene(), tmp_path / "a", progress=False)
+    assert summary["paired_fraction"] == 0.0  # a tank at rest on its lattice
+    real = sph.run.paired_fraction
+    try:
+        sph.run.paired_fraction = lambda s: 0.5
+        run_scene(_scene(), tmp_path / "b", progress=False)
+    finally:
+        sph.run.paired_fraction = real
+    err = capsys.readouterr().err
+    assert "50% of the fluid particles end with a neighbour closer than dx/2" in err
+    P = sim.P
+    f = np.flatnonzero(P.fl > 0)
+    P.pos[:, f[1::2]] = P.pos[:, f[0::2][: f[1::2].size]] + 0.1 * sim.scene.dx
+    assert abs(real(sim) - 1.0) < 1e-12

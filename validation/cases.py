@@ -44,6 +44,10 @@ from .taylor_couette import TaylorCouette
 
 class DamBreak:
     def __init__(self, scene):
+        g = scene.vector("physics", "gravity")
+        if any(g[:-1]) or not g[-1] < 0:
+            raise ValueError("analysis dam_break: needs physics.gravity along -y (-z in 3D): its front and height are "
+                             "measured along x and up the last axis")
         self.scene = scene
         self.a = scene["case"]["length_scale"]
         self.g = float(np.linalg.norm(scene.vector("physics", "gravity")))
@@ -143,6 +147,11 @@ class DropletRest:
 
 class Poiseuille:
     def __init__(self, scene):
+        if type(self) is Poiseuille:
+            f = scene.vector("physics", "body_force")
+            if not f[0] > 0 or not scene["geometry"]["periodic"][0] or scene["fluid"]["nu"] <= 0:
+                raise ValueError("analysis poiseuille: needs a channel periodic along x, driven by physics.body_force "
+                                 "along +x, with fluid.nu > 0 (its reference, Morris et al. 1997's series)")
         self.scene = scene
         self.F = float(np.linalg.norm(scene.vector("physics", "body_force")))
         self.nu = scene["fluid"]["nu"]
@@ -206,6 +215,9 @@ def mode_amplitude(d, m, n, R):
 
 class Impact:
     def __init__(self, scene):
+        if not any(p["kind"] == "pressure" and p["name"].startswith("sensor_") for p in scene["output"]["probes"]):
+            raise ValueError("analysis impact: needs pressure probes named sensor_<k> in [[output.probes]] (the "
+                             "wall sensors it compares)")
         self.scene = scene
         self.probes = Probes(scene)  # sampled and checkpointed by the run (validation.analysis.run_analysed)
 
@@ -235,6 +247,10 @@ def impact_series(scene, probes):
 class TaylorGreen:
     def __init__(self, scene):
         from sph.initial import wavenumber
+
+        if scene["initial"]["field"] != "taylor_green":
+            raise ValueError("analysis taylor_green: needs initial.field = \"taylor_green\" (its reference is that "
+                             "vortex's decay)")
 
         self.scene = scene
         self.k = wavenumber(scene)

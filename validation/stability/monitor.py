@@ -23,6 +23,8 @@ import math
 import numpy as np
 import pandas as pd
 
+from sph.guards import wrapped_positions
+
 from .criteria import StabilityFileError
 
 
@@ -101,12 +103,7 @@ class StabilityMonitor:
         n_out = int((f & out).sum())
         # nearest neighbour of each fluid particle among all particles (periodic axes wrap)
         ok = finite
-        box = np.where(sim.periodic[: sim.dim], sim.length[: sim.dim], 0.0)
-        rel = P.pos[:, ok] - sim.lo[: sim.dim, None]
-        span = np.ptp(rel, axis=1) if rel.size else np.ones(sim.dim)
-        boxsize = np.where(box > 0, box, 10.0 * (span + 1.0))
-        rel = np.where(box[:, None] > 0, np.mod(rel, np.where(box > 0, box, 1.0)[:, None]),
-                       rel - rel.min(axis=1, keepdims=True))
+        rel, boxsize = wrapped_positions(sim, ok)
         fo = f[ok]
         ff = cKDTree(rel[:, fo].T, boxsize=boxsize)
         d1 = ff.query(rel[:, fo].T, k=2)[0][:, 1] / dx if fo.sum() > 1 else np.zeros(0)
