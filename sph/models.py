@@ -102,6 +102,10 @@ CHOICES = (
         Model("adami_2012", 0, ("g", "p_b"), ("wall_extrapolation",), function="terms.walls.adami_2012",
               source="Adami, Hu & Adams 2012"),
     )),
+    Choice("physics", "wall_suction", "WALL_SUCTION", (
+        Model("fluid_tension", True, source="Adami, Hu & Adams 2012 (the fluid's own p in its wall pairs)"),
+        Model("none", False, ("p_b",), function="terms.walls.wall_pair_floor"),
+    )),
     Choice("physics", "wall_slip", "NO_SLIP", (
         Model("no_slip", True, function="terms.walls.ghost_velocity_sign"),
         Model("free_slip", False),

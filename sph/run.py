@@ -106,6 +106,22 @@ def summation_start_note(scene):
             "acoustically); physics.density = \"continuity\" keeps the initial density")
 
 
+def wall_suction_hint(scene, sim, info):
+    """A line for a run stopped by a fluid particle through a wall while its own pressure was below p_b: in
+    tension (a thin sheet running up a wall) it is drawn into the wall's layers by its pairs with them
+    (cases/dam_break_3d run on past its impact, t = 0.33 s; a new user's 3D dam break, session 19), which
+    physics.wall_suction = "none" stops (sph.terms.walls.wall_pair_floor). Else ""."""
+    if info.get("quantity") != "escape" or info.get("face") not in scene["geometry"]["walls"] \
+            or scene["physics"]["wall_suction"] != "fluid_tension":
+        return ""
+    k = np.flatnonzero(np.isin(sim.P.ids, info.get("ids", [])))
+    if not k.size or not sim.P.p[k[0]] < scene["physics"]["p_background"]:
+        return ""
+    return (f"{scene.name}: note: the particle's pressure was {sim.P.p[k[0]]:.4g} Pa: a particle in tension is drawn "
+            "into a wall by its pairs with the wall's particles; physics.wall_suction = \"none\" counts its pressure "
+            "as p_background there (cases/README: wall_suction)")
+
+
 def output_times(scene):
     t_end = scene["numerics"]["t_end"]
     dt = scene["output"]["interval"] or t_end / 50
@@ -263,7 +279,8 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
             io.write_vtp(out / "last_good.vtp", io.particles_polydata(last_good["P"], scene.dx))
         diag.append(sim.diagnostics_row())
         print(f"\n{scene.name}: UNSTABLE: {e}", file=sys.stderr)
-        for hint in (verlet_viscous_hint(scene, sim), summation_surface_hint(scene, sim, e.info)):
+        for hint in (verlet_viscous_hint(scene, sim), summation_surface_hint(scene, sim, e.info),
+                     wall_suction_hint(scene, sim, e.info)):
             if hint:
                 print(hint, file=sys.stderr)
     except KeyboardInterrupt:  # Ctrl-C: the outputs so far, and a summary that says so; then stop the caller

@@ -79,7 +79,7 @@ def test_simulator_equals_cpu_other_models():
     """The other models, two steps each in 2D (sph.cuda.selfcheck.VARIANTS): summation density with kdk,
     Mueller viscosity and the colour-field surface tension; antuono_2010 with the second-moment correction,
     shifting, CSF and the symplectic integrator; Espanol-Revenga viscosity, artificial viscosity,
-    molteni_2009 with delta_eta, free slip and the ideal-gas EOS; csf_lsq_balanced; a periodic channel with a
+    molteni_2009 with delta_eta, free slip, wall_suction "none" and the ideal-gas EOS; csf_lsq_balanced; a periodic channel with a
     body force, a moving floor and a rotating disc."""
     res = _selfcheck("--dim", "2", "--side", "4", "--steps", "1,2", "--variant", "all")
     for variant, r in res.items():

@@ -36,6 +36,7 @@ DEVICE_MODELS = {
                                     "csf_lsq_balanced"),
     ("physics", "wall_bc"): ("adami_2012",),
     ("physics", "wall_slip"): ("no_slip", "free_slip"),
+    ("physics", "wall_suction"): ("none", "fluid_tension"),
     ("physics", "shifting"): ("none", "sun_2017"),
     ("physics", "transport_velocity"): ("none",),  # adami_2013: its drift and extra stress have no device form yet
 }

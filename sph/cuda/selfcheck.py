@@ -35,7 +35,8 @@ VARIANTS = {
                           surface_tension="csf_morris_2000", _integrator="symplectic"),
     "central_artificial": dict(viscosity="espanol_revenga_2003", artificial_viscosity=0.05,
                                density_diffusion="molteni_2009", delta_eta=0.1, wall_slip="free_slip",
-                               eos="ideal_gas", surface_tension="none", _kernel="quintic_spline"),
+                               eos="ideal_gas", surface_tension="none", wall_suction="none",
+                               _kernel="quintic_spline"),
     # a channel periodic in x between walls y-, y+ (Poiseuille's), driven by a body force, cubic spline; its
     # floor moving along x (a moving wall: the Adami ghost velocity 2 v_w - vtilde) and a disc in it rotating
     # about its centre (a moving obstacle: ghost velocity 2 Omega x r - vtilde). One scene for the three, as

@@ -201,6 +201,9 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, lo, cell, ncell, prm, 
         rhoi = rho[i]
         irhoi = irho[i]
         pri = prr[i]
+        pwi = pri  # p_i/rho_i^2 in i's wall pairs (wall_suction "none": floored at p_b/rho_i^2)
+        if not WALL_SUCTION:
+            pwi = pri + wall_pair_floor(pri, prm[I_PB] * irhoi * irhoi)
         cvi = cvis[i] if VISC_CORR else 1.0
         gix = grho[0, i]
         giy = grho[1, i]
@@ -226,7 +229,7 @@ def pair_rates(pos, vel, rho, prr, irho, mass, fl, start, lo, cell, ncell, prm, 
                     uj = vel[0, j]
                     vj = vel[1, j]
                     wj = vel[2, j] if DIM == 3 else 0.0
-                    fp = symmetric_pressure(F, pri, prr[j])
+                    fp = symmetric_pressure(F, pri if fj != 0.0 else pwi, prr[j])  # walls: prr >= p_b / rho^2
                     gxp = fp * dx
                     gyp = fp * dy
                     gzp = fp * dz

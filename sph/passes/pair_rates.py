@@ -76,6 +76,7 @@ bs = series_coefficients(a)
 b0, b1, b2, b3, b4, b5 = bs[0], bs[1], bs[2], bs[3], bs[4], bs[5]
 gx, gy, gz = prm[I_G], prm[I_G + 1], prm[I_G + 2]
 pb = prm[I_PTV]
+p_b = prm[I_PB]
 ''',
     # a cell with no fluid particle in its 3^d cells: its pairs are wall-wall, whose terms carry f_i or
     # f_j (exact zeros), so it is skipped (dam_break_3d at a/dx 12, 94 % walls: 22.0 -> 3.6 ms per call on one thread)
@@ -95,6 +96,8 @@ rhoi = rho[i]
 irhoi = irho[i]
 pri = prr[i]
 mi = mass[i]
+if not WALL_SUCTION:  # p_i below p_b counts as p_b in i's pairs with wall particles (0 for a wall)
+    dpi = wall_pair_floor(pri, p_b * irhoi * irhoi)
 cvi = cvis[i] if VISC_CORR else 1.0
 gix = gxr[i]
 giy = gyr[i]
@@ -120,7 +123,10 @@ uj = vx[j]
 vj = vy[j]
 wj = vz[j] if DIM == 3 else 0.0
 # pressure: a_i = m_j fp r_ij, a_j = -(m_i/m_j) of it
-fp = symmetric_pressure(F, pri, prr[j])
+prj = prr[j]
+fp = symmetric_pressure(F, pri, prj)
+if not WALL_SUCTION:  # a fluid-wall pair (fi fj = 0): the fluid's pressure floored at p_b
+    fp -= F * (1.0 - fi * fj) * (dpi + wall_pair_floor(prj, p_b * irho[j] * irho[j]))
 gxp = fp * dx
 gyp = fp * dy
 gzp = fp * dz

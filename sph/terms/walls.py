@@ -31,6 +31,22 @@ def adami_2012(spw_g, sw, p_b):
 
 
 @njit(inline="always")
+def wall_pair_floor(prr, prr_b):
+    """max(p/rho^2, p_b/rho^2) - p/rho^2 >= 0: what a fluid particle's pressure below p_b adds to its pairs
+    with wall particles, where it counts as p_b (physics.wall_suction = "none"). The symmetric pressure
+    force of such a pair, -m (p_i/rho_i^2 + p_w/rho_w^2) grad W, then never pulls the fluid into the wall:
+    p_w >= p_b already (adami_2012), and a particle in tension (a thin sheet running up a wall) is no longer
+    drawn through the wall's layers by its own negative pressure. Measured (session 20): cases/dam_break_3d
+    run on to t = 0.6 s goes through the far wall at t = 0.33 s with "fluid_tension" and past the impact
+    with "none" (until its run-up leaves the 4a tank's open top at t = 0.40 s); but "none" turned
+    cases/hard/dam_break_3d_coarse at a/dx 12 unstable (a splash particle by a wall reached 0.8 rho0: no
+    longer held by the wall, its continuity density falls as it leaves), and it costs 11-14 % of the pair
+    pass, so it is not the default. 0 for a wall particle."""
+    d = prr_b - prr
+    return d if d > 0.0 else 0.0
+
+
+@njit(inline="always")
 def ghost_velocity_sign(no_slip):
     """v_ghost = sign vtilde: -1 for no slip (2 v_w - vtilde, v_w = 0), +1 for free slip."""
     return -1.0 if no_slip else 1.0
