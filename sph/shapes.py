@@ -72,7 +72,10 @@ def _read_mesh(name, mtime_ns):
     mesh = mesh.triangulate().clean()
     if mesh.n_open_edges > 0:
         raise ValueError(f"{path}: not a closed surface ({mesh.n_open_edges} open edges)")
-    return mesh
+    # the inside test follows the faces' orientation: a surface whose normals point inwards (a common CAD / STL
+    # export) filled the box outside it. VTK orients each closed surface's faces outwards (vtkPolyDataNormals)
+    return mesh.compute_normals(auto_orient_normals=True, consistent_normals=True, split_vertices=False,
+                                cell_normals=True, point_normals=False)
 
 
 def inside_mesh(pts, mesh):

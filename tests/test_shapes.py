@@ -40,6 +40,13 @@ def test_mesh_fluid(tmp_path):
     lattice = np.sqrt(((np.stack(np.meshgrid(g, g, g)) - 0.5) ** 2).sum(axis=0))
     assert P.n_fluid >= (lattice < 0.2 - 3e-4).sum() and P.n_fluid <= (lattice <= 0.2).sum()
 
+    # the same surface with its faces the other way round (normals inwards, as some CAD exports): the same ball
+    # (it filled the box outside the sphere)
+    pv.read(tmp_path / "ball.stl").flip_faces().save(tmp_path / "flipped.stl")
+    d["geometry"]["fluid"][0]["file"] = str(tmp_path / "flipped.stl")
+    Q = build_particles(scene_from_dict(d, name="ball"))
+    assert np.array_equal(Q.pos[:, Q.fl > 0], P.pos[:, f])
+
 
 BASE = """
 [case]
