@@ -314,3 +314,12 @@ def test_cases_resolution_too_large(tmp_path):
     assert r.returncode == 2, r.stderr
     assert "lattice points" in r.stderr and "GiB" in r.stderr and "Traceback" not in r.stderr
     assert not out.exists()
+
+
+def test_droplet_analysis_shorter_than_a_period(tmp_path, capsys):
+    """The droplet analysis fits a period and a damping: over 0.04 s of droplet_2d's 0.31 s period it reported a
+    period of 704 s and status ok. A run shorter than one period is refused (exit 2, nothing written)."""
+    out = tmp_path / "out"
+    code, err = _run_main(["run", str(REPO / "cases" / "droplet_2d.toml"), "--set", "numerics.t_end=0.04",
+                           "--set", "numerics.resolution=10", "--out", str(out)], capsys)
+    assert code == 2 and "shorter than one period of mode 2" in err and not out.exists()

@@ -35,3 +35,19 @@ def test_unknown_gate_key_refused(tmp_path):
     scene = load_scene(tmp_path / "c.toml")
     with pytest.raises(gates.GateFileError, match="known_fail"):
         gates.load_gates(scene)
+
+
+def test_the_sweep_summary_says_when_no_gate_was_evaluated(capsys):
+    """A quick sweep of a case whose gates sit at the full sweep's resolutions evaluated none, and said "gates
+    all pass"; it now says that none was evaluated, and otherwise how many were."""
+    import json
+
+    from validation.sweep import summarise
+
+    row = {"solver": "sph", "case": "droplet_rest_2d", "resolution": 15.0, "status": "ok", "status_reason": ""}
+    assert summarise([dict(row, gates_json="[]")]) == []
+    assert "no gate was evaluated" in capsys.readouterr().err
+    gate = {"metric": "m_x", "op": "<=", "threshold": 1.0, "value": 0.5, "passed": True, "resolution": 15.0,
+            "reason": "r", "slow": False, "known_failure": None}
+    assert summarise([dict(row, gates_json=json.dumps([gate]))]) == []
+    assert "gates all pass (1 evaluated)" in capsys.readouterr().err

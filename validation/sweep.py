@@ -150,7 +150,7 @@ def append_rows(rows, table=TABLE):
 
 def main_validate(argv=None):
     ap = argparse.ArgumentParser(prog="sph validate", description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="every case at two resolutions (<= 15 min on 2 cores)")
+    ap.add_argument("--quick", action="store_true", help="every case at its quick resolutions (one or two; <= 15 min on 2 cores)")
     ap.add_argument("--cases", nargs="*", default=None, help="only these cases")
     ap.add_argument("--jobs", type=int, default=max(1, (os.cpu_count() or 2) // 1), help="parallel runs")
     ap.add_argument("--no-foam", action="store_true", help="skip interFoam runs")
@@ -373,15 +373,20 @@ def _progress(done, total, job, row, t0, work, w):
 def summarise(rows):
     """Print every gate that failed, then the known failures (validation.gates); returns the failures
     (known failures are not among them)."""
-    failed, known = [], []
+    failed, known, n_gates = [], [], 0
     for r in rows:
         res = json.loads(r.get("gates_json") or "[]")
+        n_gates += len(res)
         where = f"{r['solver']} {r['case']} @ {r['resolution']:g}: "
         failed += [where + f for f in gates_mod.failures(res)]
         known += [where + f for f in gates_mod.known(res)]
         if r["status"] != "ok":
             failed.append(where + f"{r['status']}: {r['status_reason'][:200]}")
-    print("sph validate: gates " + ("all pass" if not failed else f"{len(failed)} failing:")
+    if not failed and n_gates == 0:  # e.g. a quick sweep of a case whose gates are at the full sweep's resolutions
+        print("sph validate: no gate was evaluated: none of these runs is at a gated resolution (the case files' "
+              "*.gates.toml; some are in the full sweep only)", file=sys.stderr)
+        return failed
+    print("sph validate: gates " + (f"all pass ({n_gates} evaluated)" if not failed else f"{len(failed)} failing:")
           + (f" ({len(known)} known failures, listed below)" if known else ""), file=sys.stderr)
     for f in failed:
         print("  FAIL " + f, file=sys.stderr)
