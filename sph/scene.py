@@ -198,6 +198,16 @@ def _finish(data, defaults, path, overrides):
     return Scene(data=data, path=path, overrides=ov)
 
 
+def _blame(sec, key, overridden, file):
+    """Where a bad value came from: `--set S.K` when that key, or a table or list above it (`--set
+    geometry.fluid=[...]` for geometry.fluid[0].max), was given on the command line, else the scene file."""
+    name = f"{sec}.{key}"
+    for o in overridden:
+        if name == o or name.startswith((o + ".", o + "[")):
+            return f"--set {o}"
+    return file
+
+
 def _check_block_pressure(data, err):
     """A block's `pressure` must have a density in the EOS (sph.eos): p - p_b > -B for Tait (rho -> 0 there),
     > -rho0 c0^2 for the ideal gas."""
@@ -212,7 +222,7 @@ def _check_block_pressure(data, err):
 
 def _check(data, defaults, file, overridden=()):
     def err(sec, key, msg):  # a value given by --set is blamed on --set, not on the file
-        raise SceneError(f"--set {sec}.{key}" if f"{sec}.{key}" in overridden else file, sec, key, msg)
+        raise SceneError(_blame(sec, key, overridden, file), sec, key, msg)
 
     for sec, table in defaults.items():
         for key, dval in table.items():

@@ -207,6 +207,12 @@ CLI = [
     ("resolution_too_large", lambda s, o: ["run", str(s), "--set", "numerics.resolution=1e6", "--out", str(o)],
      ["[numerics] resolution", "lattice points", "GiB of memory", "GiB available"]),
     ("unknown_command", lambda s, o: ["frobnicate", str(s)], ["unknown command 'frobnicate'", "usage: sph"]),
+    ("set_fluid_block_outside", lambda s, o: ["run", str(s), "--set", 'geometry.fluid=[{kind="box",min=[0.0,0.0],max=[0.5,0.1]}]',
+                                              "--out", str(o)],
+     ["--set geometry.fluid", "fluid[0]", "outside the domain"]),  # a key inside the list: blamed on its --set
+    ("set_obstacle_without_a_wall", lambda s, o: ["run", str(s), "--set", 'geometry.obstacles=[{kind="box",min=[0.5,0.1],max=[0.6,0.2]}]',
+                                                  "--out", str(o)],
+     ["--set geometry.obstacles", "obstacles[0]", "no lattice point"]),
     ("analysis_taylor_green_without_the_vortex",
      lambda s, o: ["run", str(s), "--set", 'validation.analysis="taylor_green"', "--out", str(o)],
      ["analysis taylor_green", "initial.field"]),
