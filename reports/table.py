@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from sph.io import read_json
+
 from .fmt import MISSING, case_href, finite, fmt, fmt_time, parse_json, text, to_float
 
 REQUIRED_COLUMNS = ("run_key", "case", "solver", "status")
@@ -180,7 +182,7 @@ def read_run_csv(p: Path) -> pd.DataFrame | None:
 def read_run_json(p: Path):
     """A JSON file a run wrote; None when absent or unreadable."""
     try:
-        return json.loads(p.read_text())
+        return read_json(p)
     except Exception:
         return None
 

@@ -4,6 +4,7 @@ Every file is written atomically (a temporary file in the same folder, then os.r
 that is killed never leaves a truncated file.
 """
 import json
+import math
 import os
 import tempfile
 from contextlib import contextmanager
@@ -43,7 +44,36 @@ def write_text(path, text):
 
 
 def write_json(path, obj):
-    write_text(path, json.dumps(obj, indent=2, default=_json_default) + "\n")
+    """JSON as the standard has it: a NaN or inf (a metric that could not be measured) is written as null, which
+    every reader takes (Python's json writes NaN, which JavaScript's JSON.parse refuses); read_json reads a
+    metric's null back as NaN."""
+    write_text(path, json.dumps(_finite(obj), indent=2, default=_json_default, allow_nan=False) + "\n")
+
+
+def _finite(o):
+    if isinstance(o, (float, np.floating)):
+        return float(o) if np.isfinite(o) else None
+    if isinstance(o, dict):
+        return {k: _finite(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_finite(v) for v in o]
+    if isinstance(o, np.ndarray) and o.dtype.kind == "f":
+        return [_finite(v) for v in o.tolist()]
+    return o
+
+
+def read_json(path):
+    """A JSON file written by write_json, with the null of each metric (a key `m_*`, in any nested table) back
+    as NaN, as the results tables hold it."""
+    return _metrics_nan(json.loads(Path(path).read_text()))
+
+
+def _metrics_nan(o):
+    if isinstance(o, dict):
+        return {k: (math.nan if v is None and str(k).startswith("m_") else _metrics_nan(v)) for k, v in o.items()}
+    if isinstance(o, list):
+        return [_metrics_nan(v) for v in o]
+    return o
 
 
 def _json_default(o):

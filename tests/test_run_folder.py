@@ -3,6 +3,7 @@ run's particle files is left beside the new ones; other files stay), and a run s
 it has with status "interrupted" and stops its caller (`sph run`: one line, exit 130)."""
 import json
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -171,3 +172,20 @@ def test_a_paired_end_state_is_said(tmp_path, capsys):
     f = np.flatnonzero(P.fl > 0)
     P.pos[:, f[1::2]] = P.pos[:, f[0::2][: f[1::2].size]] + 0.1 * sim.scene.dx
     assert abs(real(sim) - 1.0) < 1e-12
+
+
+def test_json_outputs_are_standard_json(tmp_path):
+    """A metric that could not be measured (NaN) was written as NaN, which JavaScript's JSON.parse refuses: it is
+    null now (strict JSON), and read_json gives a metric's null back as NaN, as the results tables hold it."""
+    import math
+
+    from sph import io
+
+    io.write_json(tmp_path / "s.json", {"metrics": {"m_a": float("nan"), "m_b": 1.5}, "x": [float("inf"), 2.0],
+                                        "row": {"m_c": np.float64("nan")}, "name": None})
+    text = (tmp_path / "s.json").read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    json.loads(text, parse_constant=lambda c: pytest.fail(f"non-standard constant {c}"))
+    d = io.read_json(tmp_path / "s.json")
+    assert math.isnan(d["metrics"]["m_a"]) and d["metrics"]["m_b"] == 1.5 and math.isnan(d["row"]["m_c"])
+    assert d["x"] == [None, 2.0] and d["name"] is None  # only metrics turn back into NaN

@@ -6,6 +6,7 @@ import json
 import os
 from pathlib import Path
 
+from sph.io import read_json
 from sph.scene import load_scene
 
 from . import cases, gates, rows
@@ -52,7 +53,7 @@ def run_sph(scene_path, overrides=None, out_root=None, progress=True, force=Fals
     out = Path(out_root or runs_root()) / "sph" / scene.name / key
     summary_path = out / "summary.json"
     if summary_path.exists() and not force:
-        cached = json.loads(summary_path.read_text())
+        cached = read_json(summary_path)
         if "row" in cached:
             return cached["row"]
 

@@ -22,6 +22,8 @@ import sys
 import time
 from pathlib import Path
 
+from sph.io import read_json
+
 from .. import rows
 from . import extract
 from . import probes as foam_probes
@@ -143,7 +145,7 @@ def run_interfoam(scene_path, resolution, out_root=None, np=1, force=False, prog
     run_dir = runs_root(out_root) / scene.name / key
     summary_path = run_dir / SUMMARY
     if summary_path.exists() and not force:
-        row = json.loads(summary_path.read_text())
+        row = read_json(summary_path)
         row.pop("scene", None)
         if row.get("status") == "ok":          # failed runs are recorded but rerun on the next call
             return row
@@ -289,7 +291,7 @@ def run_icofoam(scene_path, resolution, out_root=None, force=False, progress=Tru
     run_dir = runs_root(out_root) / scene.name / key
     summary_path = run_dir / SUMMARY
     if summary_path.exists() and not force:
-        row = json.loads(summary_path.read_text())
+        row = read_json(summary_path)
         row.pop("scene", None)
         if row.get("status") == "ok":
             return row
