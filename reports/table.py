@@ -219,7 +219,8 @@ def environment(runs: list[Run]) -> dict:
     """Machines and commits of the latest runs; the package versions of the newest run."""
     latest = max(runs, key=lambda r: r.when)
     machines = sorted({r.machine for r in runs if r.latest and r.machine})
-    commits = sorted({r.git_commit[:12] for r in runs if r.latest and r.git_commit})
+    commits = sorted({r.git_commit[:12] + ("-dirty" if r.git_commit.endswith("-dirty") else "")
+                      for r in runs if r.latest and r.git_commit})
     versions = [dict(name=str(k), value=str(v)) for k, v in sorted(latest.versions.items())]
     return dict(machines=machines, commits=commits, versions=versions, versions_of=latest.short_key,
                 versions_ts=latest.timestamp)

@@ -34,7 +34,7 @@ def test_provenance_is_the_same_for_every_solver():
     for r in (f, failed):
         assert set(rows.COLUMNS) <= set(r) and r["git_commit"] == s["git_commit"] and r["machine"] == s["machine"]
     assert s["machine"].endswith(" cores")
-    assert s["git_commit"] == "" or len(s["git_commit"]) == 40                 # the full hash
+    assert s["git_commit"] == "" or len(s["git_commit"].removesuffix("-dirty")) == 40  # the full hash (-dirty: edited)
     assert failed["status"] == "failed" and failed["run_key"].startswith("failed-poiseuille_2d-sph-10-")
     assert json.loads(failed["settings"]) == {"numerics.cfl": 0.1} and f["settings"] == "{}"
 
@@ -47,3 +47,23 @@ def test_run_key_hashes_every_solver_module_in_subpackages_too():
     assert any(p.parent != REPO / "sph" for p in solver)                        # sph/surface/ at least
     assert solver <= files and REPO / "sph" / "defaults.toml" in files
     assert REPO / "validation" / "analysis.py" in files and REPO / "validation" / "rows.py" in files
+
+
+def test_git_commit_marks_a_changed_tree(tmp_path, monkeypatch):
+    """A row made from edited, uncommitted code says so: its commit hash gets git describe's "-dirty"."""
+    import subprocess
+
+    from validation import rows as rows_mod
+
+    git = ["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run(["git", "init", "-q", str(tmp_path)], check=True)
+    (tmp_path / "a.py").write_text("x = 1\n")
+    subprocess.run(git + ["add", "a.py"], check=True)
+    subprocess.run(git + ["commit", "-qm", "a"], check=True)
+    monkeypatch.setattr(rows_mod, "REPO", tmp_path)
+    clean = rows_mod.git_commit()
+    assert len(clean) == 40
+    (tmp_path / "new.txt").write_text("untracked: not a change of the code\n")
+    assert rows_mod.git_commit() == clean
+    (tmp_path / "a.py").write_text("x = 2\n")
+    assert rows_mod.git_commit() == clean + "-dirty"

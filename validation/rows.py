@@ -4,7 +4,7 @@ Columns (what `reports.build` reads; `results/results.parquet` holds one row per
 run_key, case, solver ("sph" | "interfoam" | "icofoam"), settings (JSON of the overrides besides the resolution),
 resolution (particles or cells per case.length_scale), n (fluid particles or cells), steps,
 wall_time_s, compile_time_s, status ("ok" | "unstable" | "failed"), status_reason, m_<metric> (floats),
-gates_json, run_dir, versions (JSON), git_commit (full hash), machine ("<host> <arch> <N> cores"),
+gates_json, run_dir, versions (JSON), git_commit (full hash; "-dirty" after it for changed tracked files), machine ("<host> <arch> <N> cores"),
 timestamp (UTC, ISO 8601), and for SPH rows h (smoothing length, m) and H (kernel support radius
 H = kappa h, m).
 """
@@ -24,11 +24,16 @@ COLUMNS = ("run_key", "case", "solver", "settings", "resolution", "n", "steps", 
 
 
 def git_commit():
-    """The full hash of the checkout's HEAD ("" outside a git checkout)."""
+    """The full hash of the checkout's HEAD, with "-dirty" after it when tracked files differ from it (git
+    describe's mark: the row's code is not that commit's); "" outside a git checkout."""
     try:
         p = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True,
                            timeout=10)
-        return p.stdout.strip() if p.returncode == 0 else ""
+        if p.returncode != 0:
+            return ""
+        d = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no"],
+                           capture_output=True, text=True, timeout=10)
+        return p.stdout.strip() + ("-dirty" if d.returncode == 0 and d.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return ""
 
