@@ -42,6 +42,9 @@ def lid(scene):
     if not math.isclose(span[0], span[1], rel_tol=1e-9):
         raise ValueError(f"analysis cavity: the domain must be square, got {span.tolist()} m")
     U, L = float(wv["y+"][0]), float(span[0])
+    if U < 0.0:
+        raise ValueError(f"analysis cavity: the lid y+ must move along +x, as Ghia et al.'s (their profiles' sign); "
+                         f"got u = {U:g} m/s")
     return U, L, U * L / scene["fluid"]["nu"]
 
 
