@@ -219,10 +219,16 @@ def run_bench(n_fluid=(50_000, 100_000), threads=(1, 2), blocks=5, steps=5, comp
         th = max(threads)
         n = max(n_fluid)
         P = build_particles(tank_scene(n, TERM_SETS["+gravity"]))
+        # the sets' blocks alternate (forward, then backward), so that a slower stretch of a noisy host falls on
+        # every set alike: measured one set after another, "+gravity" came out at 0.64x the set without it
+        sims = {name: _prepared(tank_scene(n, phys), P) for name, phys in TERM_SETS.items()}
+        per = {name: [] for name in sims}
+        for b in range(blocks):
+            for name in (list(sims) if b % 2 == 0 else list(sims)[::-1]):
+                per[name] += _step_rate(sims[name], th, 1, steps)[1]
         terms = {}
-        for name, phys in TERM_SETS.items():
-            sim = _prepared(tank_scene(n, phys), P)
-            med, _ = _step_rate(sim, th, blocks, steps)
+        for name, sim in sims.items():
+            med = statistics.median(per[name])
             terms[name] = {"step_s": med, "stages_s": _stage_profile(sim, th, steps)}
             log(f"  terms {name:20s}: {med * 1e3:.2f} ms/step")
         base = terms["pressure+viscosity"]["step_s"]

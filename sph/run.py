@@ -83,9 +83,10 @@ def summation_surface_hint(scene, sim, info):
     k = np.flatnonzero(np.isin(sim.P.ids, info.get("ids", [])))
     if not k.size or sim.P.rho[k[0]] >= scene["fluid"]["rho0"]:
         return ""
-    return (f"{scene.name}: note: the density is \"summation\", which is {sim.P.rho[k[0]] / scene['fluid']['rho0']:.2f} "
-            "rho0 at this particle: at a free surface the kernel support is cut and the sum misses its part beyond "
-            "the surface; physics.density = \"continuity\" is the model for a free-surface flow")
+    ratio = sim.P.rho[k[0]] / scene["fluid"]["rho0"]
+    return (f"{scene.name}: note: the density is \"summation\", which is {ratio:.2f} rho0 at this particle: at a "
+            "free surface the kernel support is cut and the sum misses its part beyond the surface; "
+            "physics.density = \"continuity\" is the model for a free-surface flow")
 
 
 def summation_start_note(scene):

@@ -217,7 +217,8 @@ def _check_block_pressure(data, err):
         p = b.get("pressure", 0.0) if isinstance(b, dict) else 0.0
         if isinstance(p, (int, float)) and p <= floor:
             err("geometry", f"fluid[{i}].pressure", f"{p:g} Pa is at or below {floor:g} Pa, where the {ph['eos']} "
-                f"equation of state's density reaches 0 (rho0 = {rho0:g}, c0 = {ph['c0']:g}, p_background = {ph['p_background']:g})")
+                f"equation of state's density reaches 0 (rho0 = {rho0:g}, c0 = {ph['c0']:g}, "
+                f"p_background = {ph['p_background']:g})")
 
 
 def _check(data, defaults, file, overridden=()):
@@ -317,9 +318,9 @@ def _check(data, defaults, file, overridden=()):
     H = support_radius(nu["kernel"], nu["h_over_dx"] * dx)
     need = wall_layer_count(0, H, dx)
     if 0 < g["wall_layers"] < need:
-        err("geometry", "wall_layers", f"{g['wall_layers']} (layers of dx) covers {g['wall_layers']} dx of the kernel support's "
-            f"{H / dx:.3g} dx: a fluid particle at a wall would see past it (and be drawn through); at least {need} "
-            "(0 gives that many)")
+        err("geometry", "wall_layers", f"{g['wall_layers']} (layers of dx) covers {g['wall_layers']} dx of the kernel "
+            f"support's {H / dx:.3g} dx: a fluid particle at a wall would see past it (and be drawn through); at "
+            f"least {need} (0 gives that many)")
     if nu["dt_collapse"] >= 1.0:
         err("numerics", "dt_collapse", f"must be < 1 (the run stops when dt falls below this fraction of its first "
             f"dt), got {nu['dt_collapse']:g}")

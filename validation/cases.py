@@ -91,7 +91,8 @@ class Droplet:
         if scene["numerics"]["t_end"] < period:  # a fit to less than one period: 704 s for 0.31 s at t_end 0.04
             raise ValueError(f"analysis droplet: t_end = {scene['numerics']['t_end']:g} s is shorter than one period "
                              f"of mode {self.mode} ({period:.3g} s, Rayleigh/Lamb with R = case.length_scale): the fit "
-                             "of its period and damping needs at least one (validation.analysis = \"none\" runs it without)")
+                             "of its period and damping needs at least one (validation.analysis = \"none\" runs it "
+                             "without)")
 
     def times(self):
         return _interval_times(self.scene)

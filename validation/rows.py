@@ -4,9 +4,9 @@ Columns (what `reports.build` reads; `results/results.parquet` holds one row per
 run_key, case, solver ("sph" | "interfoam" | "icofoam"), settings (JSON of the overrides besides the resolution),
 resolution (particles or cells per case.length_scale), n (fluid particles or cells), steps,
 wall_time_s, compile_time_s, status ("ok" | "unstable" | "failed"), status_reason, m_<metric> (floats),
-gates_json, run_dir, versions (JSON), git_commit (full hash; "-dirty" after it for changed tracked files), machine ("<host> <arch> <N> cores"),
-timestamp (UTC, ISO 8601), and for SPH rows h (smoothing length, m) and H (kernel support radius
-H = kappa h, m).
+gates_json, run_dir, versions (JSON), git_commit (full hash; "-dirty" after it for changed tracked files),
+machine ("<host> <arch> <N> cores"), timestamp (UTC, ISO 8601), and for SPH rows h (smoothing length, m) and H
+(kernel support radius H = kappa h, m).
 """
 import datetime as _dt
 import hashlib

@@ -150,7 +150,8 @@ def append_rows(rows, table=TABLE):
 
 def main_validate(argv=None):
     ap = argparse.ArgumentParser(prog="sph validate", description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="every case at its quick resolutions (one or two; <= 15 min on 2 cores)")
+    ap.add_argument("--quick", action="store_true",
+                    help="every case at its quick resolutions (one or two; <= 15 min on 2 cores)")
     ap.add_argument("--cases", nargs="*", default=None, help="only these cases")
     ap.add_argument("--jobs", type=int, default=max(1, (os.cpu_count() or 2) // 1), help="parallel runs")
     ap.add_argument("--no-foam", action="store_true", help="skip interFoam runs")

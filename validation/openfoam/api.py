@@ -224,15 +224,16 @@ def _extract(kind, scene, plan, case_dir, run_dir):
 def main_foam(argv=None):
     """`sph foam CASE.toml --resolution N [--np N] [--force]`: run one case, print its metrics."""
     ap = argparse.ArgumentParser(prog="sph foam", description="Run one scene with OpenFOAM interFoam "
-                                 "(cached under the project's runs/openfoam/) and print its metrics. The suite's recipes: the "
-                                 "case name picks one (dam_break*, droplet* or poiseuille*), which meshes the "
-                                 "domain's box (no obstacles); the cavities, Couette and Taylor-Green run in "
-                                 "icoFoam through `sph validate` only.")
+                                 "(cached under the project's runs/openfoam/) and print its metrics. The suite's "
+                                 "recipes: the case name picks one (dam_break*, droplet* or poiseuille*), which "
+                                 "meshes the domain's box (no obstacles); the cavities, Couette and Taylor-Green "
+                                 "run in icoFoam through `sph validate` only.")
     ap.add_argument("scene", help="scene file, e.g. cases/dam_break_2d.toml")
     ap.add_argument("--resolution", type=float, required=True, help="cells per case.length_scale")
     ap.add_argument("--np", type=int, default=1, help="MPI processes (default 1: serial)")
     ap.add_argument("--force", action="store_true", help="rerun even if a cached result exists")
-    ap.add_argument("--out-root", default=None, help="cache root (default: runs/openfoam under the project root, or $SPH_RUNS_DIR/openfoam)")
+    ap.add_argument("--out-root", default=None,
+                    help="cache root (default: runs/openfoam under the project root, or $SPH_RUNS_DIR/openfoam)")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
     try:
         args = ap.parse_args(argv)
