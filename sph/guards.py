@@ -302,4 +302,3 @@ def paired_fraction(sim):
     rel, boxsize = wrapped_positions(sim, f)
     d1 = cKDTree(rel.T, boxsize=boxsize).query(rel.T, k=2)[0][:, 1]
     return float((d1 < 0.5 * sim.scene.dx).mean())
-
