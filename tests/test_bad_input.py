@@ -54,6 +54,11 @@ def _edit(text, old, new):
     return text.replace(old, new, 1)
 
 
+def _with_analysis(name):
+    """The command line of a run of the scene with validation.analysis = name."""
+    return lambda s, o: ["run", str(s), "--set", f'validation.analysis="{name}"', "--out", str(o)]
+
+
 # (id, scene text, expected words in the message)
 SCENES = [
     ("unknown_key", _edit(GOOD, "t_end = 0.01", "t_end = 0.01\nfrobnicate = 1"), ["[numerics] frobnicate", "unknown key"]),
@@ -194,13 +199,13 @@ CLI = [
      ["--set numerics.resolution", "expected a number"]),
     # an analysis that does not fit the scene: refused before the run, not a traceback after it
     ("analysis_droplet_without_surface_tension",
-     lambda s, o: ["run", str(s), "--set", 'validation.analysis="droplet"', "--out", str(o)],
+     _with_analysis("droplet"),
      ["analysis droplet", "surface_tension"]),
     ("analysis_couette_without_moving_wall",
-     lambda s, o: ["run", str(s), "--set", 'validation.analysis="couette"', "--out", str(o)],
+     _with_analysis("couette"),
      ["analysis couette", "wall_velocity"]),
     ("analysis_taylor_couette_without_cylinders",
-     lambda s, o: ["run", str(s), "--set", 'validation.analysis="taylor_couette"', "--out", str(o)],
+     _with_analysis("taylor_couette"),
      ["analysis taylor_couette", "obstacles"]),
     ("resume_without_checkpoint", lambda s, o: ["run", "--resume", str(o.parent)], ["no checkpoint"]),
     ("resume_with_set", lambda s, o: ["run", "--resume", str(o.parent), "--set", "numerics.cfl=0.1"], ["give no scene file or --set"]),
@@ -214,13 +219,13 @@ CLI = [
                                                   "--out", str(o)],
      ["--set geometry.obstacles", "obstacles[0]", "no lattice point"]),
     ("analysis_taylor_green_without_the_vortex",
-     lambda s, o: ["run", str(s), "--set", 'validation.analysis="taylor_green"', "--out", str(o)],
+     _with_analysis("taylor_green"),
      ["analysis taylor_green", "initial.field"]),
     ("analysis_poiseuille_without_a_channel",
-     lambda s, o: ["run", str(s), "--set", 'validation.analysis="poiseuille"', "--out", str(o)],
+     _with_analysis("poiseuille"),
      ["analysis poiseuille", "body_force"]),
     ("analysis_impact_without_sensors",
-     lambda s, o: ["run", str(s), "--set", 'validation.analysis="impact"', "--out", str(o)],
+     _with_analysis("impact"),
      ["analysis impact", "sensor_"]),
     ("analysis_cavity_lid_backwards",
      lambda s, o: ["run", str(REPO / "cases" / "cavity_2d.toml"), "--set", 'geometry.wall_velocity={"y+" = [-1.0, 0.0]}',
