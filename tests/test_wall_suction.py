@@ -38,8 +38,11 @@ def test_the_floor_pulls_a_tension_row_only_with_fluid_tension():
     dy = b.acc[1] - a.acc[1]
     assert (dy[floor_row] > 1.0).all()  # the floor's pull on the row, m/s^2: gone with "none"
     inner = f & (y > H) & (x > H) & (x < 0.2 - H)  # beyond a support from every wall: no wall pair
-    assert np.array_equal(a.acc[:, inner], b.acc[:, inner])
-    assert np.array_equal(a.drho, b.drho)  # the floor only changes the pressure force
+    # the same up to rounding: the two passes are different code, and the pair pass's fastmath may reassociate
+    # their sums differently (1e-13 m/s^2 in a fresh cache; equal to the bit when one of them was cached)
+    scale = np.abs(a.acc[:, f]).max()
+    assert np.abs(a.acc[:, inner] - b.acc[:, inner]).max() <= 1e-12 * scale
+    assert np.abs(a.drho - b.drho).max() <= 1e-12 * np.abs(a.drho).max()  # the floor changes only the pressure force
 
 
 def test_a_tension_particle_through_a_wall_names_wall_suction():
