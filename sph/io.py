@@ -90,8 +90,9 @@ def write_csv(path, frame):
 
 
 def particles_polydata(P, dx=None):
-    """pyvista.PolyData of particles: points (N, 3), point data velocity, rho, p, tag, id; with `dx`, the
-    scene's particle spacing as field data "dx" (what `sph surface` meshes the file with)."""
+    """pyvista.PolyData of particles: points (N, 3), point data velocity, rho, p, mass, tag, id; with `dx`, the
+    scene's particle spacing as field data "dx" (what `sph surface` meshes the file with, with the volumes
+    mass / rho, as the run's own surface)."""
     import pyvista as pv
 
     dim, n = P.pos.shape
@@ -104,6 +105,7 @@ def particles_polydata(P, dx=None):
     poly.point_data["velocity"] = vel
     poly.point_data["rho"] = P.rho
     poly.point_data["p"] = P.p
+    poly.point_data["mass"] = P.mass
     poly.point_data["tag"] = P.tag.astype(np.int32)
     poly.point_data["id"] = P.ids
     if dx is not None:

@@ -194,7 +194,17 @@ def test_run_particle_files_carry_dx(tmp_path):
          "geometry": {"domain_min": [0.0, 0.0], "domain_max": [0.2, 0.15], "walls": ["x-", "x+", "y-"],
                       "fluid": [{"kind": "box", "min": [0.0, 0.0], "max": [0.2, 0.1]}]},
          "physics": {"c0": 15.0, "gravity": [0.0, -9.81], "artificial_viscosity": 0.02},
-         "numerics": {"resolution": 10.0, "t_end": 0.002}, "output": {"interval": 0.001}}
+         "numerics": {"resolution": 10.0, "t_end": 0.002}, "output": {"interval": 0.001, "surface": True}}
     scene = scene_from_dict(d, name="dx_tank")
     run_scene(scene, tmp_path, progress=False)
-    assert float(pv.read(tmp_path / "particles" / "particles_0002.vtp").field_data["dx"][0]) == scene.dx
+    f = pv.read(tmp_path / "particles" / "particles_0002.vtp")
+    assert float(f.field_data["dx"][0]) == scene.dx
+    # the file's masses: `sph surface` meshes it with the run's volumes m/rho, as the run's own surface (with dx^d
+    # a ring-packed drop's volume came out +1.6 % where the run's was -0.3 %)
+    assert np.array_equal(f["mass"][f["tag"] == 0], np.full(int((f["tag"] == 0).sum()), 1000.0 * scene.dx ** 2))
+    out = tmp_path / "again.vtp"
+    assert main_surface([str(tmp_path / "particles" / "particles_0002.vtp"), "--out", str(out)]) == 0
+    own = pv.read(tmp_path / "surface" / "surface_0002.vtp")
+    again = pv.read(out)
+    assert again.n_cells == own.n_cells and np.allclose(again.points, own.points, rtol=0, atol=1e-12)
+    assert (out.stat().st_mode & 0o777) == (tmp_path / "summary.json").stat().st_mode & 0o777  # not 0600

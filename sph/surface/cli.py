@@ -14,6 +14,8 @@ import tempfile
 
 import numpy as np
 
+from ..io import UMASK
+
 EXIT_BAD_INPUT = 2
 
 
@@ -61,8 +63,10 @@ def _check(a):
 
 
 def _read_points(path, with_walls=False):
-    """The points of a VTK file, as (n, 3), and how many wall points (point data tag != 0, as `sph run`'s
-    particle files have) were left out (none with `with_walls`)."""
+    """The points of a VTK file, as (n, 3), how many wall points (point data tag != 0, as `sph run`'s
+    particle files have) were left out (none with `with_walls`), the run's dx (_run_dx) and the particles'
+    volumes mass / rho when the file has both (`sph run`'s do: its own surfaces are meshed with them), else
+    None (dx^d each)."""
     import warnings
 
     import pyvista as pv
@@ -89,15 +93,21 @@ def _read_points(path, with_walls=False):
     walls = 0
     pd_ = None if isinstance(data, pv.MultiBlock) else getattr(data, "point_data", None)
     tag = pd_["tag"] if pd_ is not None and "tag" in pd_ else None
+    vol = None
+    if pd_ is not None and "mass" in pd_ and "rho" in pd_ and len(pd_["mass"]) == len(pts):
+        vol = np.asarray(pd_["mass"], dtype=np.float64).ravel() / np.asarray(pd_["rho"], dtype=np.float64).ravel()
+        if not np.all(np.isfinite(vol) & (vol > 0)):
+            vol = None
     if tag is not None and not with_walls and len(tag) == len(pts):
         fluid = np.asarray(tag).ravel() == 0
         walls = int((~fluid).sum())
         pts = pts[fluid]
+        vol = None if vol is None else vol[fluid]
     if pts is None or len(pts) == 0:
         raise _BadInput("particle file has no %spoints: %s" % ("fluid (tag 0) " if walls else "", path))
     if not np.all(np.isfinite(pts)):
         raise _BadInput("particle file has NaN/infinite coordinates: %s" % path)
-    return pts, walls, _run_dx(data, path)
+    return pts, walls, _run_dx(data, path), vol
 
 
 def _run_dx(data, path):
@@ -132,7 +142,7 @@ def main_surface(argv=None) -> int:
     try:
         a = _parser().parse_args(argv)
         _check(a)
-        pts, walls, run_dx = _read_points(a.particles, a.with_walls)
+        pts, walls, run_dx, vol = _read_points(a.particles, a.with_walls)
         if a.radius is not None:
             dx, source = 2.0 * a.radius, "--radius"
         elif a.dx is not None:
@@ -148,7 +158,7 @@ def main_surface(argv=None) -> int:
         try:
             mesh = surface_from_particles(pts, dx, spacing=a.spacing, iso=a.iso,
                                           method="colour" if a.method == "color" else a.method,
-                                          weld=not a.no_weld)
+                                          weld=not a.no_weld, volumes=vol)
         except GridTooLargeError as exc:
             raise _BadInput(str(exc)) from None
     except _BadInput as exc:
@@ -159,6 +169,7 @@ def main_surface(argv=None) -> int:
     os.close(fd)
     try:
         mesh.save(tmp)
+        os.chmod(tmp, 0o666 & ~UMASK)  # mkstemp's 0600: the mode open() would give it (sph.io.atomic_path)
         os.replace(tmp, a.out)
     except BaseException:
         if os.path.exists(tmp):
@@ -166,8 +177,9 @@ def main_surface(argv=None) -> int:
         raise
     kind = "lines" if mesh.n_lines else "triangles"
     left = " (%d wall particles left out: tag != 0; --with-walls keeps them)" % walls if walls else ""
-    print("sph surface: %d particles%s, dx=%.4g (%s) -> %d %s, %d points: %s"
-          % (len(pts), left, dx, source, mesh.n_cells, kind, mesh.n_points, a.out))
+    vols = ", volumes mass/rho from the file" if vol is not None else ""
+    print("sph surface: %d particles%s, dx=%.4g (%s)%s -> %d %s, %d points: %s"
+          % (len(pts), left, dx, source, vols, mesh.n_cells, kind, mesh.n_points, a.out))
     return 0
 
 
