@@ -41,6 +41,12 @@ def _particles(path):
 
 def test_sigkill_then_resume_is_bitwise_identical(tmp_path):
     ref, cut = tmp_path / "ref", tmp_path / "cut"
+    # the step module compiled and cached first, so that the three processes run the same machine code: one that
+    # compiles it afresh and one that loads it from the cache differ in the last bits (README, session 15:
+    # the pair pass; in a fresh cache the two runs below compiled it and the resume loaded it)
+    warm = subprocess.run(_cmd(str(DAM), *_sets(), "--set", "numerics.t_end=0.001", "--out", str(tmp_path / "warm")),
+                          cwd=REPO, env=ENV, capture_output=True, text=True, timeout=600)
+    assert warm.returncode == 0, warm.stderr
     uninterrupted = subprocess.Popen(_cmd(str(DAM), *_sets(), "--out", str(ref)), cwd=REPO, env=ENV,
                                      stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     victim = subprocess.Popen(_cmd(str(DAM), *_sets(), "--out", str(cut)), cwd=REPO, env=ENV,
