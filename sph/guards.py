@@ -290,15 +290,19 @@ def wrapped_positions(sim, ok):
 PAIRED_NOTE = 0.25  # the hard cases' bound: a spray pairs up to 22 %, a tensile collapse of the bulk more
 
 
+def nearest_dx(sim, sel):
+    """The distance from each particle of the mask `sel` to its nearest other one of `sel`, in dx (periodic axes
+    wrap); empty with fewer than 2."""
+    from scipy.spatial import cKDTree
+
+    if sel.sum() < 2:
+        return np.zeros(0)
+    rel, boxsize = wrapped_positions(sim, sel)
+    return cKDTree(rel.T, boxsize=boxsize).query(rel.T, k=2)[0][:, 1] / sim.scene.dx
+
+
 def paired_fraction(sim):
     """The fraction of the fluid particles whose nearest fluid neighbour is closer than dx/2 (pairing: the
     tensile instability of a kernel, e.g. the cubic spline at h = 1.5 dx), or nan with fewer than 2."""
-    from scipy.spatial import cKDTree
-
-    P = sim.P
-    f = (P.fl > 0) & np.isfinite(P.pos).all(axis=0)
-    if f.sum() < 2:
-        return float("nan")
-    rel, boxsize = wrapped_positions(sim, f)
-    d1 = cKDTree(rel.T, boxsize=boxsize).query(rel.T, k=2)[0][:, 1]
-    return float((d1 < 0.5 * sim.scene.dx).mean())
+    d1 = nearest_dx(sim, (sim.P.fl > 0) & np.isfinite(sim.P.pos).all(axis=0))
+    return float((d1 < 0.5).mean()) if d1.size else float("nan")

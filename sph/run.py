@@ -73,6 +73,12 @@ def verlet_viscous_hint(scene, sim):
             "with summation density) is stable there")
 
 
+def _stopped_particle(sim, info):
+    """The index of the particle a guard rail named (Unstable.info "ids"), or None."""
+    k = np.flatnonzero(np.isin(sim.P.ids, info.get("ids", [])))
+    return int(k[0]) if k.size else None
+
+
 def summation_surface_hint(scene, sim, info):
     """A line for a run with summation density stopped by the density guard on a particle below rho0:
     rho = sum_j m_j W_ij misses the part of the support beyond a free surface, so a surface particle starts
@@ -80,10 +86,10 @@ def summation_surface_hint(scene, sim, info):
     Else ""."""
     if scene["physics"]["density"] != "summation" or info.get("quantity") != "density_error":
         return ""
-    k = np.flatnonzero(np.isin(sim.P.ids, info.get("ids", [])))
-    if not k.size or sim.P.rho[k[0]] >= scene["fluid"]["rho0"]:
+    k = _stopped_particle(sim, info)
+    if k is None or sim.P.rho[k] >= scene["fluid"]["rho0"]:
         return ""
-    ratio = sim.P.rho[k[0]] / scene["fluid"]["rho0"]
+    ratio = sim.P.rho[k] / scene["fluid"]["rho0"]
     return (f"{scene.name}: note: the density is \"summation\", which is {ratio:.2f} rho0 at this particle: at a "
             "free surface the kernel support is cut and the sum misses its part beyond the surface; "
             "physics.density = \"continuity\" is the model for a free-surface flow")
@@ -115,10 +121,10 @@ def wall_suction_hint(scene, sim, info):
     if info.get("quantity") != "escape" or info.get("face") not in scene["geometry"]["walls"] \
             or scene["physics"]["wall_suction"] != "fluid_tension":
         return ""
-    k = np.flatnonzero(np.isin(sim.P.ids, info.get("ids", [])))
-    if not k.size or not sim.P.p[k[0]] < scene["physics"]["p_background"]:
+    k = _stopped_particle(sim, info)
+    if k is None or not sim.P.p[k] < scene["physics"]["p_background"]:
         return ""
-    return (f"{scene.name}: note: the particle's pressure was {sim.P.p[k[0]]:.4g} Pa: a particle in tension is drawn "
+    return (f"{scene.name}: note: the particle's pressure was {sim.P.p[k]:.4g} Pa: a particle in tension is drawn "
             "into a wall by its pairs with the wall's particles; physics.wall_suction = \"none\" counts its pressure "
             "as p_background there (cases/README: wall_suction)")
 

@@ -214,8 +214,8 @@ def _check_block_pressure(data, err):
     ph, rho0 = data["physics"], data["fluid"]["rho0"]
     floor = ph["p_background"] - rho0 * ph["c0"] ** 2 / (ph["gamma"] if ph["eos"] == "tait" else 1.0)
     for i, b in enumerate(data["geometry"]["fluid"]):
-        p = b.get("pressure", 0.0) if isinstance(b, dict) else 0.0
-        if isinstance(p, (int, float)) and p <= floor:
+        p = b.get("pressure", 0.0)  # a finite number (check_geometry, before this)
+        if p <= floor:
             err("geometry", f"fluid[{i}].pressure", f"{p:g} Pa is at or below {floor:g} Pa, where the {ph['eos']} "
                 f"equation of state's density reaches 0 (rho0 = {rho0:g}, c0 = {ph['c0']:g}, "
                 f"p_background = {ph['p_background']:g})")

@@ -120,12 +120,18 @@ def _corners(block):
     return [c - r, c + r]
 
 
+def _obstacle_error(scene, i, msg):
+    """The SceneError of geometry.obstacles[i], blamed on its --set when one gave the obstacles."""
+    from .scene import SceneError, _blame
+
+    return SceneError(_blame("geometry", f"obstacles[{i}]", scene.overrides, scene.path), "geometry",
+                      f"obstacles[{i}]", msg)
+
+
 def _check_obstacle_extent(scene, lo, hi):
     """SceneError for an obstacle that reaches across the boundary of a periodic axis: its lattice points
     beyond the domain are not wrapped round to its other side (its image there would be fluid). A box that
     spans the whole axis (a conveyor belt, sph.moving_obstacles) is its own image and is allowed."""
-    from .scene import SceneError, _blame
-
     per = list(scene["geometry"]["periodic"]) + [False] * 3
     for i, b in enumerate(scene["geometry"]["obstacles"]):
         a, c = _corners(b)
@@ -133,11 +139,10 @@ def _check_obstacle_extent(scene, lo, hi):
             if not per[k] or (b["kind"] == "box" and a[k] <= lo[k] and c[k] >= hi[k]):
                 continue
             if a[k] < lo[k] - 1e-12 or c[k] > hi[k] + 1e-12:
-                raise SceneError(_blame("geometry", f"obstacles[{i}]", scene.overrides, scene.path), "geometry",
-                                 f"obstacles[{i}]",
-                                 f"reaches across the periodic axis {'xyz'[k]}'s boundary ({a[k]:g} to {c[k]:g} m, "
-                                 f"the domain {lo[k]:g} to {hi[k]:g} m): an obstacle is not wrapped round a periodic "
-                                 "axis; keep it inside the domain on that axis (or span it whole, a box)")
+                raise _obstacle_error(scene, i, f"reaches across the periodic axis {'xyz'[k]}'s boundary ({a[k]:g} "
+                                      f"to {c[k]:g} m, the domain {lo[k]:g} to {hi[k]:g} m): an obstacle is not "
+                                      "wrapped round a periodic axis; keep it inside the domain on that axis (or span "
+                                      "it whole, a box)")
 
 
 def polar_stretch(block, d):
@@ -301,12 +306,8 @@ def build_particles(scene):
         if not ring_packing.is_rings(b):  # shape when inside = false) are wall particles
             walls = _inside_block(pts, b) == b.get("inside", True)
             if not (walls & inner).any():
-                from .scene import SceneError, _blame
-
-                raise SceneError(_blame("geometry", f"obstacles[{i}]", scene.overrides, scene.path), "geometry",
-                                 f"obstacles[{i}]",
-                                 f"no lattice point of the domain lies in it at dx = {dx:g} m, so it would make no "
-                                 "wall particle (it is outside the domain, or thinner than dx)")
+                raise _obstacle_error(scene, i, f"no lattice point of the domain lies in it at dx = {dx:g} m, so it "
+                                      "would make no wall particle (it is outside the domain, or thinner than dx)")
             inner &= ~walls
     ring_obstacles = any(ring_packing.is_rings(b) for b in g["obstacles"])
     # a ring obstacle's lattice points inside the domain are neither wall nor fluid (dropped)

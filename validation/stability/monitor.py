@@ -23,7 +23,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from sph.guards import wrapped_positions
+from sph.guards import nearest_dx, wrapped_positions
 
 from .criteria import StabilityFileError
 
@@ -101,13 +101,12 @@ class StabilityMonitor:
             if not sim.periodic[k]:
                 out |= (P.pos[k] < sim.lo_escape[k]) | (P.pos[k] > sim.hi_escape[k])  # the guard rail's limits
         n_out = int((f & out).sum())
-        # nearest neighbour of each fluid particle among all particles (periodic axes wrap)
+        # nearest fluid neighbour of each fluid particle, and nearest wall particle (periodic axes wrap)
         ok = finite
+        d1 = nearest_dx(sim, f & ok)
+        clump = float((d1 < 0.5).mean()) if d1.size else float("nan")
         rel, boxsize = wrapped_positions(sim, ok)
         fo = f[ok]
-        ff = cKDTree(rel[:, fo].T, boxsize=boxsize)
-        d1 = ff.query(rel[:, fo].T, k=2)[0][:, 1] / dx if fo.sum() > 1 else np.zeros(0)
-        clump = float((d1 < 0.5).mean()) if d1.size else float("nan")
         dmin = float(d1.min()) if d1.size else float("nan")
         if (~fo).any():
             wmin = float(cKDTree(rel[:, ~fo].T, boxsize=boxsize).query(rel[:, fo].T, k=1)[0].min()) / dx
