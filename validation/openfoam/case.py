@@ -38,7 +38,18 @@ SIGMA_WATER_AIR = 0.07
 FACE_VERTS = {"x-": [0, 4, 7, 3], "x+": [2, 6, 5, 1], "y-": [1, 5, 4, 0],
               "y+": [3, 7, 6, 2], "z-": [0, 3, 2, 1], "z+": [4, 5, 6, 7]}
 PATCH_NAMES = {"x-": "xMin", "x+": "xMax", "y-": "yMin", "y+": "yMax", "z-": "zMin", "z+": "zMax"}
-GENERATOR_VERSION = 1     # bump when the generated case changes, so cached results are not reused
+GENERATOR_VERSION = 2     # bump when the generated case changes, so cached results are not reused
+# (2: alpha's maxIter, GAMG for the dam breaks' p_rgh)
+# The alpha predictor's linear solve (MULESCorr) takes 1-3 sweeps in the two-phase cases (on average 3.2 in
+# dam_break_2d, 1.0 in droplet_2d); in a channel full of water alpha is uniform, its normalised residual is
+# round-off (~2e-4) that never reaches the tolerance, and OpenFOAM's default cap of 1000 sweeps was spent at
+# every step: poiseuille_2d at 20 cells 12.9 -> 4.3 s with this cap, every metric the same to the last digit
+ALPHA_MAX_ITER = 20
+# p_rgh solved by GAMG in the dam breaks, PCG/DIC in the other recipes, as measured (same tolerances, whole runs
+# one after the other): dam_break_2d at 20 / 40 cells per a 7.9 -> 6.2 s / 95 -> 51 s (its metrics move by
+# 0.1-0.5 %: the correctors before the last stop at relTol 0.05, wherever each solver's iterations land);
+# droplet_2d at 10 / 20 +8 / +17 % and Poiseuille the same with GAMG
+GAMG_KINDS = ("dam_break",)
 
 
 class CaseError(ValueError):
@@ -255,6 +266,8 @@ def write_case(scene, resolution, case_dir, np_procs=1, symmetric=True):
         "snGradSchemes": {"default": "corrected"},
     })
     tight = plan["kind"] == "poiseuille"
+    p_solver = ({"solver": "GAMG", "smoother": "GaussSeidel"} if plan["kind"] in GAMG_KINDS
+                else {"solver": "PCG", "preconditioner": "DIC"})
     p_tol = 1e-10 if tight else 1e-8
     pimple = {"momentumPredictor": tight, "nOuterCorrectors": 1, "nCorrectors": 3,
               "nNonOrthogonalCorrectors": 0}
@@ -264,10 +277,10 @@ def write_case(scene, resolution, case_dir, np_procs=1, symmetric=True):
         "solvers": {
             '"alpha.water.*"': {"nAlphaCorr": 2, "nAlphaSubCycles": 1, "cAlpha": 1, "MULESCorr": True,
                                 "nLimiterIter": 3, "solver": "smoothSolver", "smoother": "symGaussSeidel",
-                                "tolerance": 1e-8, "relTol": 0},
+                                "tolerance": 1e-8, "relTol": 0, "maxIter": ALPHA_MAX_ITER},
             '"pcorr.*"': {"solver": "PCG", "preconditioner": "DIC", "tolerance": 1e-5, "relTol": 0},
-            "p_rgh": {"solver": "PCG", "preconditioner": "DIC", "tolerance": p_tol, "relTol": 0.05},
-            "p_rghFinal": {"solver": "PCG", "preconditioner": "DIC", "tolerance": p_tol, "relTol": 0},
+            "p_rgh": {**p_solver, "tolerance": p_tol, "relTol": 0.05},
+            "p_rghFinal": {**p_solver, "tolerance": p_tol, "relTol": 0},
             '"U.*"': {"solver": "smoothSolver", "smoother": "symGaussSeidel",
                       "tolerance": 1e-10 if tight else 1e-6, "relTol": 0},
         },

@@ -6,7 +6,7 @@ zeroGradient on walls, fixed at cell 0 (pRefCell) since the domain is closed. ic
 step: deltaT = COURANT dx/v_max (v_max: the fastest wall, or the vortex's U), at most the output interval /
 STEPS_PER_OUTPUT (Couette's wall is slow; its early profiles need small steps for the implicit Euler's
 first-order error, which in the vortex's decay rate is nu k^2 dt, 3e-4 relative). Schemes and solvers are
-the tutorial's (Gauss linear, PCG/DIC for p, 2 PISO correctors), with tighter tolerances.
+the tutorial's (Gauss linear, PCG/DIC for p, GAMG in the cavity, 2 PISO correctors), with tighter tolerances.
 
 Taylor-Green (`taylor_green*`): a doubly periodic box (every axis `cyclic`, no walls), at rest but for the
 scene's `initial.field = "taylor_green"`: U and p/rho0 of sph.initial.taylor_green (the function the SPH run
@@ -35,7 +35,11 @@ from .case import FACE_VERTS, PATCH_NAMES, CaseError, _write_dict, _write_field
 from .grid import AXES, build_grid
 
 KINDS = ("cavity", "couette", "taylor_green")
-GENERATOR_VERSION = 1  # bump when the generated icoFoam case changes (part of the cache key)
+GENERATOR_VERSION = 2  # bump when the generated icoFoam case changes (part of the cache key); 2: GAMG in the cavity
+# p solved by GAMG in the cavity, PCG/DIC in the others, as measured (same tolerances, whole runs one after the other):
+# cavity_2d at 50 / 100 cells 16.4 -> 11.9 s / 129 -> 58 s, its metrics the same to 1e-8 relative; Couette at 20
+# +35 %, Taylor-Green at 25 +40 % (at 100 -17 %) with GAMG
+GAMG_KINDS = ("cavity",)
 COURANT = 0.5
 STEPS_PER_OUTPUT = 100
 
@@ -176,10 +180,12 @@ def write_icofoam_case(scene, resolution, case_dir):
         "interpolationSchemes": {"default": "linear"},
         "snGradSchemes": {"default": "orthogonal"},
     })
+    p_solver = ({"solver": "GAMG", "smoother": "GaussSeidel"} if plan["kind"] in GAMG_KINDS
+                else {"solver": "PCG", "preconditioner": "DIC"})
     _write_dict(case_dir / "system" / "fvSolution", {
         "solvers": {
-            "p": {"solver": "PCG", "preconditioner": "DIC", "tolerance": 1e-8, "relTol": 0.05},
-            "pFinal": {"solver": "PCG", "preconditioner": "DIC", "tolerance": 1e-8, "relTol": 0},
+            "p": {**p_solver, "tolerance": 1e-8, "relTol": 0.05},
+            "pFinal": {**p_solver, "tolerance": 1e-8, "relTol": 0},
             "U": {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-9, "relTol": 0},
         },
         "PISO": {"nCorrectors": 2, "nNonOrthogonalCorrectors": 0, "pRefCell": 0, "pRefValue": 0.0},
