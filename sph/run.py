@@ -188,6 +188,8 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     times = sorted(set(particle_times) | {t for o in observers for t in o.times()})
     want_particles = scene["output"]["particles"]
     want_surface = scene["output"]["surface"]
+    files_every = scene["output"]["files_every"]
+    t_end = scene["numerics"]["t_end"]
     probes = probes if probes is not None else Probes(scene)  # an analysis may pass the one it reads
     series = {"particles": [], "surface": []}
     diag = []
@@ -242,6 +244,8 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
             return
         diag.append(s.diagnostics_row())
         k = len(diag) - 1
+        if k % files_every != 0 and abs(s.t - t_end) > tol:  # output.files_every (and the last)
+            return
         if want_particles:
             name = f"particles/particles_{k:04d}.vtp"
             io.write_vtp(out / name, io.particles_polydata(s.P, scene.dx))

@@ -34,7 +34,7 @@ POSITIVE = {
     ("numerics", "h_over_dx"), ("numerics", "resolution"), ("numerics", "cfl"),
     ("numerics", "cfl_viscous"), ("numerics", "cfl_force"), ("numerics", "cfl_surface_tension"),
     ("numerics", "max_steps"), ("numerics", "dt_collapse"),  # t_end: its own "required" check in _check
-    ("numerics", "max_density_error"),
+    ("numerics", "max_density_error"), ("output", "files_every"),
 }
 NON_NEGATIVE = {
     ("fluid", "nu"), ("fluid", "sigma"), ("physics", "delta"), ("physics", "artificial_viscosity"),

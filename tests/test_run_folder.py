@@ -38,6 +38,27 @@ def test_a_new_run_replaces_the_old_runs_files(tmp_path):
     assert (tmp_path / "notes.txt").read_text() == "mine"
 
 
+def test_files_every_writes_every_nth_output_and_the_last(tmp_path):
+    """output.files_every = 4 over 11 outputs: particle and surface files at outputs 0, 4, 8 and the last (10),
+    named by their output's number and listed in the .pvd at their times; diagnostics.csv keeps all 11 rows."""
+    run_scene(_scene(files_every=4), tmp_path, progress=False)
+    want = [f"{k:04d}" for k in (0, 4, 8, 10)]
+    for series in ("particles", "surface"):
+        assert sorted(f.stem[-4:] for f in (tmp_path / series).glob("*.vtp")) == want
+        pvd = (tmp_path / f"{series}.pvd").read_text()
+        assert [f'timestep="{t:.9g}"' in pvd for t in (0.0, 0.004, 0.008, 0.01)] == [True] * 4
+    d = pd.read_csv(tmp_path / "diagnostics.csv")
+    assert len(d) == 11 and np.allclose(d["t"], np.linspace(0.0, 0.01, 11))
+
+
+def test_files_every_must_be_a_positive_integer():
+    from sph.scene import SceneError
+
+    for bad in (0, -2, 2.5, "3"):
+        with pytest.raises(SceneError, match="files_every"):
+            _scene(files_every=bad)
+
+
 def test_ctrl_c_writes_what_it_has_and_stops(tmp_path):
     def interrupt(sim):
         if sim.steps == 5:
