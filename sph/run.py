@@ -13,6 +13,7 @@ With `[[output.probes]]` it writes `probes.csv` (sph.probes: t, then Pa per pres
 With `output.checkpoint_every` / `output.checkpoint_seconds` it also keeps `checkpoint.npz` (sph.checkpoint),
 from which `run_scene(..., resume=...)` (`sph run --resume DIR`) continues bit for bit.
 """
+import bisect
 import json
 import math
 import sys
@@ -113,6 +114,20 @@ def summation_start_note(scene):
             "acoustically); physics.density = \"continuity\" keeps the initial density")
 
 
+def unused_settings_note(scene):
+    """A line naming settings that the scene's models do not read (their value has no effect: a new user's
+    `viscosity_correction` with Mueller's viscosity gave results equal to the bit), else ""."""
+    ph = scene["physics"]
+    unused = []
+    if ph["viscosity_correction"] != "none" and ph["viscosity"] != "morris_1997":
+        unused.append(f"physics.viscosity_correction (acts on viscosity = \"morris_1997\" only, not "
+                      f"{ph['viscosity']!r})")
+    if ph["surface_offset"] != 0.0 and ph["surface_tension"] != "csf_lsq_balanced":
+        unused.append(f"physics.surface_offset (acts on surface_tension = \"csf_lsq_balanced\" only, not "
+                      f"{ph['surface_tension']!r})")
+    return f"{scene.name}: note: not used by this scene's models: " + "; ".join(unused) if unused else ""
+
+
 def wall_suction_hint(scene, sim, info):
     """A line for a run stopped by a fluid particle through a wall while its own pressure was below p_b: in
     tension (a thin sheet running up a wall) it is drawn into the wall's layers by its pairs with them
@@ -134,6 +149,18 @@ def output_times(scene):
     dt = scene["output"]["interval"] or t_end / 50
     n = int(math.floor(t_end / dt + 1e-9))
     return [k * dt for k in range(n + 1)] + ([t_end] if n * dt < t_end - 1e-12 else [])
+
+
+def merge_times(a, b, tol):
+    """The sorted union of two lists of output times, times closer than tol counted once (a's kept): an
+    analysis's 5 x 0.0225 s is not the output interval's 0.1125 s to the bit, and the run stopped at both, two
+    diagnostics rows and particle files at one time (poiseuille_2d, couette_2d, taylor_couette_2d)."""
+    out = sorted(a)
+    for t in sorted(b):
+        k = bisect.bisect_left(out, t)
+        if not any(0 <= m < len(out) and abs(out[m] - t) <= tol for m in (k - 1, k)):
+            out.insert(k, t)
+    return out
 
 
 # what a run writes into its folder (the analyses of validation/ add their tables, e.g. series.csv, fit.json)
@@ -169,9 +196,9 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     for face, off in wall_offsets(scene):  # a domain that is not a whole number of dx long (sph.state.wall_offsets)
         print(f"{scene.name}: note: the wall {face}'s first particle layer sits {off:.2f} dx behind its face, not "
               f"0.5 (the domain is not a whole number of dx = {scene.dx:.4g} m long on that axis)", file=sys.stderr)
-    note = summation_start_note(scene) if resume is None else ""
-    if note:
-        print(note, file=sys.stderr)
+    for note in (summation_start_note(scene), unused_settings_note(scene)) if resume is None else ():
+        if note:
+            print(note, file=sys.stderr)
     if progress and resume is None and scene["numerics"]["device"] == "cpu" and not is_compiled(sim.mod.__name__):
         print(f"{scene.name}: compiling the step for this scene's terms (its first run on this machine: up to a "
               "minute or two; the machine code is cached for the next run)", file=sys.stderr)
@@ -185,7 +212,8 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     if resume is None:
         clear_previous_run(out)
     particle_times = output_times(scene)
-    times = sorted(set(particle_times) | {t for o in observers for t in o.times()})
+    tol = 1e-9 * max(1.0, scene["numerics"]["t_end"])
+    times = merge_times(particle_times, [t for o in observers for t in o.times()], tol)
     want_particles = scene["output"]["particles"]
     want_surface = scene["output"]["surface"]
     files_every = scene["output"]["files_every"]
@@ -194,7 +222,6 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     series = {"particles": [], "surface": []}
     diag = []
     last_good = {}
-    tol = 1e-9 * max(1.0, scene["numerics"]["t_end"])
     wall_before, resumed = 0.0, None
     if resume is not None:
         resumed = {"from_t": sim.t, "from_step": sim.steps,

@@ -119,6 +119,10 @@ def _read_toml(path):
             return tomllib.load(f)
     except FileNotFoundError:
         raise SceneError(path, "-", None, "file not found") from None
+    except IsADirectoryError:
+        raise SceneError(path, "-", None, "is a folder, not a scene file (.toml)") from None
+    except PermissionError:
+        raise SceneError(path, "-", None, "not readable (permission denied)") from None
     except tomllib.TOMLDecodeError as e:
         raise SceneError(path, "-", None, f"not valid TOML: {e}") from None
 

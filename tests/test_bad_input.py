@@ -179,6 +179,14 @@ def test_missing_scene_file(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
+def test_scene_path_that_is_a_folder(tmp_path, capsys):
+    """`sph run cases/` (a folder): one line and exit 2, not an IsADirectoryError traceback (a new user's)."""
+    (tmp_path / "cases").mkdir()
+    code, err = _run_main(["run", str(tmp_path / "cases"), "--out", str(tmp_path / "out")], capsys)
+    assert code == 2 and "is a folder, not a scene file" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.fixture
 def good_scene(tmp_path):
     p = tmp_path / "scene.toml"

@@ -210,3 +210,35 @@ def test_json_outputs_are_standard_json(tmp_path):
     d = io.read_json(tmp_path / "s.json")
     assert math.isnan(d["metrics"]["m_a"]) and d["metrics"]["m_b"] == 1.5 and math.isnan(d["row"]["m_c"])
     assert d["x"] == [None, 2.0] and d["name"] is None  # only metrics turn back into NaN
+
+
+def test_output_and_analysis_times_that_differ_by_rounding_are_one_output(tmp_path):
+    """poiseuille_2d's profile times (multiples of its 0.0225 s interval, as the analysis counts them) and its
+    output times (k x interval) differ in the last bits at 0.1125 and 0.225 s: the run stopped at both, and wrote
+    two diagnostics rows and two particle files at each (a new user's finding). One output per time now."""
+    from sph.run import merge_times
+    from pathlib import Path
+
+    from sph.scene import load_scene
+    from validation.analysis import run_analysed
+    from validation.cases import analysis_for
+
+    assert merge_times([0.0, 0.1125], [5 * 0.0225, 0.05], 1e-9) == [0.0, 0.05, 0.1125]
+    assert 5 * 0.0225 != 0.1125
+    scene = load_scene(Path(__file__).resolve().parents[1] / "cases" / "poiseuille_2d.toml",
+                       {"numerics.resolution": 10.0})
+    run_analysed(scene, tmp_path, analysis_for(scene), progress=False)
+    t = pd.read_csv(tmp_path / "diagnostics.csv")["t"].to_numpy()
+    assert len(t) == len(np.unique(np.round(t, 9))) and np.all(np.diff(t) > 1e-6)
+    assert len(list((tmp_path / "particles").glob("*.vtp"))) == len(t)
+
+
+def test_settings_the_models_do_not_read_are_named():
+    from sph.run import unused_settings_note
+
+    assert unused_settings_note(_scene()) == ""
+    d = json.loads(json.dumps(TANK))
+    d["physics"].update(viscosity="mueller_2003", viscosity_correction="second_moment", surface_offset=0.5)
+    d["fluid"] = {"nu": 1e-6}
+    note = unused_settings_note(scene_from_dict(d, name="folder_tank"))
+    assert "physics.viscosity_correction" in note and "'mueller_2003'" in note and "physics.surface_offset" in note

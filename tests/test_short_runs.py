@@ -32,3 +32,24 @@ def test_cavity_output_times_end_on_a_short_t_end():
     assert Cavity(scene).times() == [0.0, 0.01]
     full = Cavity(load_scene(CASES / "cavity_2d.toml")).times()
     assert full[-1] == load_scene(CASES / "cavity_2d.toml")["numerics"]["t_end"] and len(full) == 41
+
+
+def test_dam_break_metrics_of_a_short_or_sparse_record_are_nan():
+    """A front held flat past the record's end (np.interp) is not an error measure: a dam break run to 0.1 s
+    reported m_front_rms 0.585, one sampled twice 1.51 (a new user's). The experiment itself, sampled as it is,
+    still measures 0."""
+    from validation.references import martin_moyce_front, martin_moyce_height
+
+    Te, Ze = martin_moyce_front()
+    tau, H = martin_moyce_height()
+    full = pd.DataFrame({"T": np.linspace(0, 3.7, 41), "tau": np.linspace(0, 3.7, 41) / math.sqrt(2)})
+    full["Z"] = np.interp(full["T"], Te, Ze)
+    full["H"] = np.interp(full["tau"], tau, H)
+    m = metrics.dam_break_metrics(full)
+    assert m["m_front_rms"] < 0.02 and m["m_height_rms"] < 0.02
+    short = full[full["T"] <= 1.5]
+    sparse = full.iloc[[0, -1]]
+    for rec in (short, sparse):
+        m = metrics.dam_break_metrics(rec)
+        assert all(math.isnan(m[k]) for k in ("m_front_rms", "m_front_rms_shifted", "m_front_shift", "m_height_rms"))
+    assert metrics.front_metrics(Te, Ze)["m_front_rms"] == 0.0

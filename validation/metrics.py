@@ -24,6 +24,16 @@ from .references import lobovsky_pressure, martin_moyce_front, martin_moyce_heig
 PROBE_TIMES = (0.0225, 0.045, 0.1125, 0.225)  # s, Morris et al. 1997's profile times
 FRONT_T_MAX = 3.0
 SHIFT_MAX = 0.3
+# a record must reach the last reference point that a metric compares, with at least this many samples up to it:
+# a dam break run to t_end = 0.1 s held its last front flat to T = 3 (np.interp) and reported m_front_rms 0.585,
+# one with output.interval 0.5 s (two samples) 1.51 (a new user's, session 21); NaN now, which no gate passes
+MIN_SAMPLES = 10
+
+
+def _covers(x, x_ref_max):
+    """Whether a record's x (time) reaches x_ref_max with MIN_SAMPLES samples up to it."""
+    x = np.asarray(x, float)
+    return x.size > 0 and np.nanmax(x) >= x_ref_max - 1e-12 and np.count_nonzero(x <= x_ref_max) >= MIN_SAMPLES
 
 
 def rms(x):
@@ -50,13 +60,15 @@ def observed_order(resolutions, errors):
 def front_metrics(T, Z):
     """Front errors of Z(T) (Z = x_front/a, T = t sqrt(2g/a)) against Martin & Moyce over T <= 3: the RMS
     of Z - Z_exp unshifted, and at the one shift |dT| <= 0.3 that minimises it (m_front_rms_shifted,
-    m_front_shift)."""
+    m_front_shift). NaN for a record that does not cover the reference's T (_covers)."""
     from scipy.optimize import minimize_scalar
 
     T, Z = np.asarray(T, float), np.asarray(Z, float)
     Te, Ze = martin_moyce_front()
     sel = Te <= FRONT_T_MAX
     Te, Ze = Te[sel], Ze[sel]
+    if not _covers(T, Te.max()):
+        return dict.fromkeys(("m_front_rms", "m_front_rms_shifted", "m_front_shift"), math.nan)
 
     def err(dT):
         return rms(np.interp(Te + dT, T, Z) - Ze)
@@ -69,8 +81,10 @@ def dam_break_metrics(series):
     """Front and height errors of a series with columns T, Z, tau, H against Martin & Moyce."""
     tau_e, He = martin_moyce_height()
     sel = tau_e <= FRONT_T_MAX / math.sqrt(2)
-    h_err = np.interp(tau_e[sel], series["tau"].to_numpy(float), series["H"].to_numpy(float)) - He[sel]
-    return {**front_metrics(series["T"], series["Z"]), "m_height_rms": rms(h_err)}
+    tau = series["tau"].to_numpy(float)
+    h_err = np.interp(tau_e[sel], tau, series["H"].to_numpy(float)) - He[sel]
+    height = rms(h_err) if _covers(tau, tau_e[sel].max()) else math.nan
+    return {**front_metrics(series["T"], series["Z"]), "m_height_rms": height}
 
 
 # ---- drop ------------------------------------------------------------------------------------------

@@ -18,6 +18,10 @@
   2 mu e:e + mu (div v)^2, the Navier-Stokes shear dissipation, so a free drop damps at Lamb's rate; Morris'
   is mu |grad v|^2, half of 2 mu e:e for a potential flow (and with the missing neighbours at a free surface
   its Laplacian form is du/dn = 0 there instead of traction-free). No force on a rigid rotation, pair by pair.
+  On a lattice the kernel's discrete fourth moment is not the continuum's, and no correction is applied: the
+  shear viscosity is 0.80 / 0.90 / 0.95 nu at h = 1.3 / 1.6 / 2.0 dx (Wendland C2; a lattice sum of the term,
+  and poiseuille_2d's steady profile 1.25x the analytic one at 10 and 20 across: a new user's, session 21).
+  The second-moment correction acts on the Morris term only.
 """
 from numba import njit
 
