@@ -43,12 +43,13 @@ GENERATOR_VERSION = 2     # bump when the generated case changes, so cached resu
 # The alpha predictor's linear solve (MULESCorr) takes 1-3 sweeps in the two-phase cases (on average 3.2 in
 # dam_break_2d, 1.0 in droplet_2d); in a channel full of water alpha is uniform, its normalised residual is
 # round-off (~2e-4) that never reaches the tolerance, and OpenFOAM's default cap of 1000 sweeps was spent at
-# every step: poiseuille_2d at 20 cells 12.9 -> 4.3 s with this cap, every metric the same to the last digit
+# every step: poiseuille_2d at 20 / 40 cells 12.9 -> 4.3 s / 46.8 -> 10.3 s with this cap, every metric the
+# same to the last digit
 ALPHA_MAX_ITER = 20
 # p_rgh solved by GAMG in the dam breaks, PCG/DIC in the other recipes, as measured (same tolerances, whole runs
 # one after the other): dam_break_2d at 20 / 40 cells per a 7.9 -> 6.2 s / 95 -> 51 s (its metrics move by
-# 0.1-0.5 %: the correctors before the last stop at relTol 0.05, wherever each solver's iterations land);
-# droplet_2d at 10 / 20 +8 / +17 % and Poiseuille the same with GAMG
+# 0.1-0.5 %: the correctors before the last stop at relTol 0.05, wherever each solver's iterations land; the
+# impact case's at 20 by 2e-6); droplet_2d at 10 / 20 +8 / +17 % and Poiseuille the same with GAMG
 GAMG_KINDS = ("dam_break",)
 
 
