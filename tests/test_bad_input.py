@@ -145,6 +145,10 @@ SCENES = [
     ("obstacle_without_a_lattice_point", GOOD + OBSTACLE.format("[0.301, 0.101]", "[0.304, 0.104]"),
      ["obstacles[0]", "no lattice point", "no wall particle"]),
     ("obstacle_outside_the_domain", GOOD + OBSTACLE.format("[0.5, 0.1]", "[0.6, 0.2]"), ["obstacles[0]", "no lattice point"]),
+    ("periodic_axis_too_short",  # 3 cells of the neighbour grid needed: the message says how to get them
+     _edit(_edit(_edit(GOOD, 'walls = ["x-", "x+", "y-"]', 'walls = ["y-"]\nperiodic = [true, false]'),
+                 "domain_max = [0.4, 0.3]", "domain_max = [0.05, 0.3]"), "max = [0.1, 0.2]", "max = [0.05, 0.2]"),
+     ["[geometry] periodic", "axis x", "fewer than 3 cells", "numerics.resolution at least 17.1"]),
     ("obstacle_across_a_periodic_boundary",
      _edit(GOOD, 'walls = ["x-", "x+", "y-"]', 'walls = ["y-"]\nperiodic = [true, false]') + OBSTACLE.format("[0.35, 0.1]", "[0.45, 0.2]"),
      ["obstacles[0]", "periodic axis x", "not wrapped"]),
