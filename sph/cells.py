@@ -18,10 +18,9 @@ import numpy as np
 from numba import njit, prange
 
 from . import neighbours as nb
+from .neighbours import SKIN
 from .state import extended_box
 
-# 0.1 costs ~20 % more candidates in the pair pass and saves most sorts (sph.bench).
-SKIN = 0.1
 NCHUNK = 64  # blocks of the displacement reduction (a fixed number, whatever the threads)
 # the particle state a sort permutes, in the order of sph.neighbours.permute_state; p, acc, drho, nhat,
 # nmag, shift are outputs that an evaluation rewrites for every particle

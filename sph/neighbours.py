@@ -17,6 +17,10 @@ from numba import njit, prange, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+# the cells' margin: (1 + SKIN) H wide (sph.cells); 0.1 costs ~20 % more candidates in the pair pass and saves most
+# sorts (sph.bench)
+SKIN = 0.1
+
 
 @dataclass
 class Grid:

@@ -325,7 +325,7 @@ def _check(data, defaults, file, overridden=()):
         err("geometry", "wall_layers", f"{g['wall_layers']} (layers of dx) covers {g['wall_layers']} dx of the kernel "
             f"support's {H / dx:.3g} dx: a fluid particle at a wall would see past it (and be drawn through); at "
             f"least {need} (0 gives that many)")
-    from .cells import SKIN
+    from .neighbours import SKIN
 
     cell = (1.0 + SKIN) * H  # the neighbour grid's cells (sph.cells), at least 3 along a periodic axis
     for ax in range(dim):
