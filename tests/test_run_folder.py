@@ -216,9 +216,9 @@ def test_output_and_analysis_times_that_differ_by_rounding_are_one_output(tmp_pa
     """poiseuille_2d's profile times (multiples of its 0.0225 s interval, as the analysis counts them) and its
     output times (k x interval) differ in the last bits at 0.1125 and 0.225 s: the run stopped at both, and wrote
     two diagnostics rows and two particle files at each (a new user's finding). One output per time now."""
-    from sph.run import merge_times
     from pathlib import Path
 
+    from sph.run import merge_times
     from sph.scene import load_scene
     from validation.analysis import run_analysed
     from validation.cases import analysis_for
