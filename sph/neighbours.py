@@ -20,6 +20,7 @@ from numba.extending import intrinsic
 # the cells' margin: (1 + SKIN) H wide (sph.cells); 0.1 costs ~20 % more candidates in the pair pass and saves most
 # sorts (sph.bench)
 SKIN = 0.1
+PERIODIC_MIN_CELLS = 3  # along a periodic axis: a particle's 3 cells must be distinct (no pair counted twice)
 
 
 @dataclass
@@ -47,9 +48,10 @@ def make_grid(lo, hi, H, periodic, dim):
     ncell = np.maximum(np.floor(length / H).astype(np.int64), 1)
     ncell[dim:] = 1
     for k in range(dim):
-        if per[k] and ncell[k] < 3:
+        if per[k] and ncell[k] < PERIODIC_MIN_CELLS:
             raise ValueError(f"periodic axis {'xyz'[k]}: length {length[k]:g} m holds fewer than "
-                             f"3 neighbour cells of {H:g} m (each at least the kernel's support radius)")
+                             f"{PERIODIC_MIN_CELLS} neighbour cells of {H:g} m (each at least the kernel's support "
+                             "radius)")
     cell = length / ncell
     if ncell.prod() > 2**31:
         raise ValueError(f"neighbour grid of {ncell[:dim].tolist()} cells is too large")

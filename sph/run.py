@@ -212,12 +212,12 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     if resume is None:
         clear_previous_run(out)
     particle_times = output_times(scene)
-    tol = 1e-9 * max(1.0, scene["numerics"]["t_end"])
+    t_end = scene["numerics"]["t_end"]
+    tol = 1e-9 * max(1.0, t_end)
     times = merge_times(particle_times, [t for o in observers for t in o.times()], tol)
     want_particles = scene["output"]["particles"]
     want_surface = scene["output"]["surface"]
     files_every = scene["output"]["files_every"]
-    t_end = scene["numerics"]["t_end"]
     probes = probes if probes is not None else Probes(scene)  # an analysis may pass the one it reads
     series = {"particles": [], "surface": []}
     diag = []
@@ -308,7 +308,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     status, reason, info = "ok", "", {}
     t0 = time.perf_counter()
     try:
-        if resume is None or sim.t < scene["numerics"]["t_end"] - tol:  # a finished run has nothing to redo
+        if resume is None or sim.t < t_end - tol:  # a finished run has nothing to redo
             run(sim, output_times=times, on_output=output_hook, progress=prog, on_step=step_hook,
                 next_stop=next_stop)
     except Unstable as e:

@@ -325,16 +325,16 @@ def _check(data, defaults, file, overridden=()):
         err("geometry", "wall_layers", f"{g['wall_layers']} (layers of dx) covers {g['wall_layers']} dx of the kernel "
             f"support's {H / dx:.3g} dx: a fluid particle at a wall would see past it (and be drawn through); at "
             f"least {need} (0 gives that many)")
-    from .neighbours import SKIN
+    from .neighbours import PERIODIC_MIN_CELLS as NMIN, SKIN
 
-    cell = (1.0 + SKIN) * H  # the neighbour grid's cells (sph.cells), at least 3 along a periodic axis
+    cell = (1.0 + SKIN) * H  # the neighbour grid's cells (sph.cells)
     for ax in range(dim):
         length = hi[ax] - lo[ax]
-        if g["periodic"][ax] and math.floor(length / cell) < 3:  # as sph.neighbours.make_grid counts them
-            err("geometry", "periodic", f"axis {'xyz'[ax]}: its length {length:g} m holds fewer than 3 cells of the "
-                f"neighbour grid ({cell:g} m: 1.1x the kernel's support at h = {nu['h_over_dx']:g} dx, dx = {dx:g} m); "
-                f"make the domain at least {3.0 * cell:g} m long along it, or numerics.resolution at least "
-                f"{nu['resolution'] * 3.0 * cell / length:.4g}, or numerics.h_over_dx smaller")
+        if g["periodic"][ax] and math.floor(length / cell) < NMIN:  # as sph.neighbours.make_grid counts them
+            err("geometry", "periodic", f"axis {'xyz'[ax]}: its length {length:g} m holds fewer than {NMIN} cells of "
+                f"the neighbour grid ({cell:g} m: {1.0 + SKIN:g}x the kernel's support at h = {nu['h_over_dx']:g} dx, "
+                f"dx = {dx:g} m); make the domain at least {NMIN * cell:g} m long along it, or numerics.resolution "
+                f"at least {nu['resolution'] * NMIN * cell / length:.4g}, or numerics.h_over_dx smaller")
     if nu["dt_collapse"] >= 1.0:
         err("numerics", "dt_collapse", f"must be < 1 (the run stops when dt falls below this fraction of its first "
             f"dt), got {nu['dt_collapse']:g}")

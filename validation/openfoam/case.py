@@ -53,6 +53,12 @@ ALPHA_MAX_ITER = 20
 GAMG_KINDS = ("dam_break",)
 
 
+def p_solver(gamg):
+    """The pressure solver entry of fvSolution (tolerances added by the recipe): GAMG with a Gauss-Seidel
+    smoother, else PCG with the DIC preconditioner."""
+    return {"solver": "GAMG", "smoother": "GaussSeidel"} if gamg else {"solver": "PCG", "preconditioner": "DIC"}
+
+
 class CaseError(ValueError):
     """A scene that the interFoam recipes cannot represent."""
 
@@ -267,8 +273,7 @@ def write_case(scene, resolution, case_dir, np_procs=1, symmetric=True):
         "snGradSchemes": {"default": "corrected"},
     })
     tight = plan["kind"] == "poiseuille"
-    p_solver = ({"solver": "GAMG", "smoother": "GaussSeidel"} if plan["kind"] in GAMG_KINDS
-                else {"solver": "PCG", "preconditioner": "DIC"})
+    p_sol = p_solver(plan["kind"] in GAMG_KINDS)
     p_tol = 1e-10 if tight else 1e-8
     pimple = {"momentumPredictor": tight, "nOuterCorrectors": 1, "nCorrectors": 3,
               "nNonOrthogonalCorrectors": 0}
@@ -280,8 +285,8 @@ def write_case(scene, resolution, case_dir, np_procs=1, symmetric=True):
                                 "nLimiterIter": 3, "solver": "smoothSolver", "smoother": "symGaussSeidel",
                                 "tolerance": 1e-8, "relTol": 0, "maxIter": ALPHA_MAX_ITER},
             '"pcorr.*"': {"solver": "PCG", "preconditioner": "DIC", "tolerance": 1e-5, "relTol": 0},
-            "p_rgh": {**p_solver, "tolerance": p_tol, "relTol": 0.05},
-            "p_rghFinal": {**p_solver, "tolerance": p_tol, "relTol": 0},
+            "p_rgh": {**p_sol, "tolerance": p_tol, "relTol": 0.05},
+            "p_rghFinal": {**p_sol, "tolerance": p_tol, "relTol": 0},
             '"U.*"': {"solver": "smoothSolver", "smoother": "symGaussSeidel",
                       "tolerance": 1e-10 if tight else 1e-6, "relTol": 0},
         },

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .case import FACE_VERTS, PATCH_NAMES, CaseError, _write_dict, _write_field
+from .case import FACE_VERTS, PATCH_NAMES, CaseError, _write_dict, _write_field, p_solver
 from .grid import AXES, build_grid
 
 KINDS = ("cavity", "couette", "taylor_green")
@@ -180,12 +180,11 @@ def write_icofoam_case(scene, resolution, case_dir):
         "interpolationSchemes": {"default": "linear"},
         "snGradSchemes": {"default": "orthogonal"},
     })
-    p_solver = ({"solver": "GAMG", "smoother": "GaussSeidel"} if plan["kind"] in GAMG_KINDS
-                else {"solver": "PCG", "preconditioner": "DIC"})
+    p_sol = p_solver(plan["kind"] in GAMG_KINDS)
     _write_dict(case_dir / "system" / "fvSolution", {
         "solvers": {
-            "p": {**p_solver, "tolerance": 1e-8, "relTol": 0.05},
-            "pFinal": {**p_solver, "tolerance": 1e-8, "relTol": 0},
+            "p": {**p_sol, "tolerance": 1e-8, "relTol": 0.05},
+            "pFinal": {**p_sol, "tolerance": 1e-8, "relTol": 0},
             "U": {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-9, "relTol": 0},
         },
         "PISO": {"nCorrectors": 2, "nNonOrthogonalCorrectors": 0, "pRefCell": 0, "pRefValue": 0.0},
