@@ -77,7 +77,9 @@ def test_a_run_that_must_compile_says_so_first(tmp_path, monkeypatch, capsys):
     line; it says so, and a run whose step is cached does not."""
     import sph.run
 
-    run_scene(_scene(), tmp_path / "a", progress=True)  # compiled (or loaded) here
+    run_scene(_scene(), tmp_path / "warm", progress=False)  # compiled here if the cache did not hold it yet
+    capsys.readouterr()
+    run_scene(_scene(), tmp_path / "a", progress=True)  # cached now
     assert "compiling" not in capsys.readouterr().err
     monkeypatch.setattr(sph.run, "is_compiled", lambda name: False)  # as on a machine with an empty cache
     run_scene(_scene(), tmp_path / "b", progress=True)
