@@ -196,13 +196,15 @@ class Simulation:
         return row
 
 
-def run(sim, t_end=None, output_times=(), on_output=None, progress=None, on_step=None, next_stop=None):
+def run(sim, t_end=None, output_times=(), on_output=None, progress=None, on_step=None, next_stop=None,
+        trial=None):
     """Advance `sim` to t_end, landing exactly on each output time and calling on_output(sim) there.
 
     The steps run in compiled chunks of about CHUNK_SECONDS (sph.stepper). `progress(sim, t_end,
     wall_seconds)` is called about every second of wall time. `on_step(sim)`: after every step, or,
     with `next_stop`, after every chunk; `next_stop(sim)` -> (step count, time): the next chunk ends at
-    that step count and after the first step that reaches that time (checkpoints, probes).
+    that step count and after the first step that reaches that time (checkpoints, probes). `trial`: a
+    sph.threads.ThreadTrial, told each chunk's steps and seconds.
     """
     t_end = sim.scene["numerics"]["t_end"] if t_end is None else t_end
     if sim.stats is None:
@@ -226,6 +228,8 @@ def run(sim, t_end=None, output_times=(), on_output=None, progress=None, on_step
             limit, t_sample = next_stop(sim) if next_stop is not None else (max_steps, math.inf)
             s0, w0 = sim.steps, time.perf_counter()
             sim.stepper.advance(1 if per_step else chunk, min(limit, max_steps), t_out, t_tol, t_sample)
+            if trial is not None:
+                trial.after_chunk(sim.steps - s0, time.perf_counter() - w0)
             if on_step is not None:
                 on_step(sim)
             now = time.perf_counter()

@@ -31,7 +31,7 @@ from .state import wall_offsets
 from .device import new_simulation
 from .guards import PAIRED_NOTE, paired_fraction
 from .integrate import Unstable, run
-from .threads import threads_for
+from .threads import ThreadTrial, threads_for
 
 
 class Progress:
@@ -207,6 +207,9 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     run_threads = (min(threads, numba.config.NUMBA_NUM_THREADS) if threads > 0
                    else threads_for(sim.P.n, threads_before))
     numba.set_num_threads(run_threads)
+    # below the particle threshold, a run whose steps are long anyway tries all the caller's threads (sph.threads)
+    trial = (ThreadTrial(threads_before) if threads == 0 and run_threads < threads_before
+             and scene["numerics"]["device"] == "cpu" else None)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if resume is None:
@@ -310,7 +313,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     try:
         if resume is None or sim.t < t_end - tol:  # a finished run has nothing to redo
             run(sim, output_times=times, on_output=output_hook, progress=prog, on_step=step_hook,
-                next_stop=next_stop)
+                next_stop=next_stop, trial=trial)
     except Unstable as e:
         status, reason, info = "unstable", str(e), e.info
         if "P" in last_good:
@@ -348,7 +351,8 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
         "last_good_t": last_good.get("t"), "metrics": {}, "overrides": scene.overrides,
         "scene": scene.to_dict(),
         "particle_steps_per_s": sim.P.n_fluid * sim.steps / max(wall - sim.compile_time, 1e-9),
-        "threads": run_threads,
+        "threads": trial.threads if trial is not None else run_threads,
+        "threads_trial_ms_per_step": trial.ms_per_step if trial is not None else {},
         "paired_fraction": None if math.isnan(paired) else paired,
         "checkpoints_written": ckpt.count,
         "resumed": resumed,

@@ -16,6 +16,16 @@ blocks of 5, 2 runs, /work/out-lead/s10/layer/be.log) 1 thread against 2 at 4.3k
 OpenMP in the same session: 0.62-0.87 / 1.04-1.22 / 1.33-1.39 / 1.53-1.68 ms on 2 threads): they break even near
 10k, the threshold there.
 The environment variable SPH_PARALLEL_MIN_PARTICLES overrides the threshold (0: always all threads).
+
+The threshold was measured on the bench tank (2D, no surface tension) on one host; a 3D drop with surface
+tension and shifting does ~50x its work per particle, and where two threads break even depends on the host.
+So a run the threshold puts on one thread while more are available is timed (`ThreadTrial`): once a chunk
+of its compiled steps takes more than TRY_MS per step, it tries all the threads against one and keeps the
+faster. The thread count never changes the numbers (tests/test_threads.py), only the time. Session 22's
+host (an Intel Xeon at 2.0 GHz, 2 cores, oneTBB, idle; ms per step on 1 / 2 threads, alternated in one
+process): droplet_3d at R/dx 10 (4,389 particles) 17.6 / 10.3, at 8 (2,271) 9.6 / 5.4; dam_break_3d at 8
+(13,268) 6.0 / 3.8; taylor_green_2d at 50 (2,500) 5.7 / 3.1; dam_break_2d at 40 (4,898) 1.23 / 0.76, at 20
+(1,658) 0.46 / 0.38; couette_2d at 20 (520) 0.67 / 0.49: two threads paid at every size here.
 """
 import os
 
@@ -43,3 +53,50 @@ def threads_for(n_particles, available):
     if per == 0:
         return max(1, available)
     return max(1, min(available, 1 + n_particles // per))
+
+
+TRY_MS = 0.3  # one thread's ms per step from which a run tries all threads (below 0.3 ms a run is short anyway)
+
+
+class ThreadTrial:
+    """Threads by measurement for a run below the particle threshold with `available` > 1 threads
+    (numerics.threads = 0): `after_chunk(steps, seconds)` after each chunk of compiled steps. It watches
+    the chunks on one thread; once one took more than TRY_MS per step, the chunks alternate between
+    `available` threads and one until each has TRIALS timed chunks, and the run goes on with the faster
+    (the least seconds per step of each: noise only slows a chunk). Chunks shorter than MIN_S are not
+    timed. `threads` is the count in use; `ms_per_step` the trial's figures ({} when none ran)."""
+
+    TRIALS = 2
+    MIN_S = 0.03
+
+    def __init__(self, available):
+        self.available = available
+        self.threads = 1
+        self.state = "watch"  # watch -> trial -> done
+        self.samples = {1: [], available: []}
+        self._use(1)
+
+    @property
+    def ms_per_step(self):
+        return {k: 1e3 * min(v) for k, v in self.samples.items() if v} if self.state != "watch" else {}
+
+    def _use(self, k):
+        import numba
+
+        self.threads = k
+        numba.set_num_threads(k)
+
+    def after_chunk(self, steps, seconds):
+        if self.state == "done" or steps <= 0 or seconds < self.MIN_S:
+            return
+        per = seconds / steps
+        if self.state == "watch":
+            if per * 1e3 <= TRY_MS:
+                return
+            self.state = "trial"
+        self.samples[self.threads].append(per)
+        if all(len(v) >= self.TRIALS for v in self.samples.values()):
+            self._use(min(self.samples, key=lambda k: (min(self.samples[k]), k)))
+            self.state = "done"
+        else:
+            self._use(self.available if self.threads == 1 else 1)

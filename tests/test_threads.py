@@ -90,3 +90,81 @@ def test_chunksize_sets_and_restores_from_compiled_code_and_caches(tmp_path):
         assert r.stdout.split() == ["(0,", "3)", "0"]
         assert "Cannot cache" not in r.stderr
     assert list((tmp_path / "__pycache__").glob("m.f-*.nbi"))
+
+
+def _trial(per_chunk_ms, available=2, steps=10):
+    """A ThreadTrial fed chunks of `steps` steps at the given ms per step, in order; the thread count it
+    asked for before each chunk."""
+    t = threads.ThreadTrial(available)
+    asked = []
+    for ms in per_chunk_ms:
+        asked.append(t.threads)
+        t.after_chunk(steps, steps * ms * 1e-3)
+    return t, asked
+
+
+def test_thread_trial_keeps_one_thread_for_short_steps():
+    import numba
+
+    old = numba.get_num_threads()
+    try:
+        t, asked = _trial([0.5] * 6)  # below TRY_MS: never tried
+        assert asked == [1] * 6 and t.threads == 1 and t.state == "watch" and t.ms_per_step == {}
+    finally:
+        numba.set_num_threads(old)
+
+
+def test_thread_trial_takes_the_faster():
+    import numba
+    import pytest
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one Numba thread on this machine: no trial to make")
+    old = numba.get_num_threads()
+    try:
+        # long steps: 1 thread 20 ms, then 2 threads 11, 1 thread 21, 2 threads 12 -> 2 threads
+        t, asked = _trial([20.0, 11.0, 21.0, 12.0, 11.5])
+        assert asked[:4] == [1, 2, 1, 2] and asked[4] == 2 and t.threads == 2 and t.state == "done"
+        assert t.ms_per_step == {1: 20.0, 2: 11.0}
+        assert numba.get_num_threads() == 2
+        # two threads slower (the other core busy): back to one, and it stays there
+        t, asked = _trial([3.0, 4.0, 3.1, 5.0, 3.0, 3.0])
+        assert asked == [1, 2, 1, 2, 1, 1] and t.threads == 1 and t.ms_per_step == {1: 3.0, 2: 4.0}
+        # chunks too short to time do not count
+        t = threads.ThreadTrial(2)
+        t.after_chunk(1, 0.9 * threads.ThreadTrial.MIN_S)
+        assert t.state == "watch" and t.threads == 1
+    finally:
+        numba.set_num_threads(old)
+
+
+def test_a_run_with_a_thread_trial_gives_the_numbers_of_one_thread(monkeypatch, tmp_path):
+    """run_scene with numerics.threads = 0 below the particle threshold and 2 threads available: the trial
+    (forced here: every chunk timed) runs chunks on 1 and 2 threads, says which it kept and its figures in
+    summary.json, and the run's diagnostics equal a run on one thread to the bit."""
+    import numba
+    import pandas as pd
+    import pytest
+
+    from sph.run import run_scene
+    from sph.scene import load_scene
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one Numba thread on this machine: no trial to make")
+    monkeypatch.setattr(threads, "TRY_MS", 0.0)
+    monkeypatch.setattr(threads.ThreadTrial, "MIN_S", 0.0)
+    monkeypatch.delenv("SPH_PARALLEL_MIN_PARTICLES", raising=False)
+    ov = ["numerics.resolution=10", "numerics.t_end=0.1", "output.interval=0.01", "output.particles=false"]
+    old = numba.get_num_threads()
+    numba.set_num_threads(2)
+    try:
+        auto, _ = run_scene(load_scene(DAM, ov), tmp_path / "auto", progress=False)
+        one, _ = run_scene(load_scene(DAM, ov + ["numerics.threads=1"]), tmp_path / "one", progress=False)
+        assert numba.get_num_threads() == 2  # the caller's threads are restored
+    finally:
+        numba.set_num_threads(old)
+    assert auto["status"] == one["status"] == "ok"
+    assert set(auto["threads_trial_ms_per_step"]) == {1, 2} and auto["threads"] in (1, 2)
+    assert one["threads"] == 1 and one["threads_trial_ms_per_step"] == {}
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "auto" / "diagnostics.csv"),
+                                  pd.read_csv(tmp_path / "one" / "diagnostics.csv"), check_exact=True)
