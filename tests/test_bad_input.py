@@ -307,11 +307,14 @@ def _surface_cases(tmp):
         ("no_points", [str(empty)], ["no points"]),
         ("negative_spacing", [str(good), "--spacing", "-0.01"], ["--spacing must be a positive number"]),
         ("zero_dx", [str(good), "--dx", "0"], ["--dx must be a positive number"]),
-        ("nan_iso", [str(good), "--iso", "nan"], ["--iso must be finite"]),
+        ("nan_iso", [str(good), "--iso", "nan"], ["--iso must be a positive number"]),
+        ("zero_iso", [str(good), "--iso", "0"], ["--iso must be a positive number", "every grid node is inside"]),
+        ("iso_above_the_field", [str(good), "--iso", "50"], ["no surface at --iso 50", "stays below it"]),
     ]
 
 
-SURFACE_IDS = ["missing_file", "not_a_vtk_file", "no_points", "negative_spacing", "zero_dx", "nan_iso"]
+SURFACE_IDS = ["missing_file", "not_a_vtk_file", "no_points", "negative_spacing", "zero_dx", "nan_iso", "zero_iso",
+               "iso_above_the_field"]
 
 
 @pytest.mark.parametrize("which", SURFACE_IDS)

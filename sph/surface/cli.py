@@ -53,8 +53,9 @@ def _check(a):
         v = getattr(a, name)
         if v is not None and not (np.isfinite(v) and v > 0):
             raise _BadInput("--%s must be a positive number, got %r" % (name, v))
-    if a.iso is not None and not np.isfinite(a.iso):
-        raise _BadInput("--iso must be finite, got %r" % a.iso)
+    if a.iso is not None and not (np.isfinite(a.iso) and a.iso > 0):
+        raise _BadInput("--iso must be a positive number, got %r (the field is 0 away from the particles: at an "
+                        "iso <= 0 every grid node is inside and there is no surface; default 0.5)" % a.iso)
     out_dir = os.path.dirname(os.path.abspath(a.out))
     if not os.path.isdir(out_dir):
         raise _BadInput("output directory does not exist: %s" % out_dir)
@@ -161,6 +162,10 @@ def main_surface(argv=None) -> int:
                                           weld=not a.no_weld, volumes=vol)
         except GridTooLargeError as exc:
             raise _BadInput(str(exc)) from None
+        if mesh.n_cells == 0 and len(pts) > 0:
+            raise _BadInput("no surface at --iso %g: the field stays below it everywhere (it is ~1 inside the "
+                            "fluid; default 0.5)" % a.iso if a.iso is not None else
+                            "no surface found at the default iso 0.5 (--dx %g: is it the particles' spacing?)" % dx)
     except _BadInput as exc:
         print("sph surface: error: %s" % exc, file=sys.stderr)
         return EXIT_BAD_INPUT
