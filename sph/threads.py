@@ -63,22 +63,28 @@ class ThreadTrial:
     (numerics.threads = 0): `after_chunk(steps, seconds)` after each chunk of compiled steps. It watches
     the chunks on one thread; once one took more than TRY_MS per step, the chunks alternate between
     `available` threads and one until each has TRIALS timed chunks, and the run goes on with the faster
-    (the least seconds per step of each: noise only slows a chunk). Chunks shorter than MIN_S are not
-    timed. `threads` is the count in use; `ms_per_step` the trial's figures ({} when none ran)."""
+    (the least seconds per step of each: noise only slows a chunk). After RECHECK_S seconds of chunks it
+    tries again (what else the machine runs may have changed: two threads lose where a core is busy).
+    Chunks shorter than MIN_S are not timed. `threads` is the count in use; `ms_per_step` the last trial's
+    figures ({} when none ran); `trials` how many trials ran."""
 
     TRIALS = 2
     MIN_S = 0.03
+    RECHECK_S = 20.0
 
     def __init__(self, available):
         self.available = available
         self.threads = 1
-        self.state = "watch"  # watch -> trial -> done
+        self.state = "watch"  # watch -> trial -> done -> trial (after RECHECK_S) -> done ...
         self.samples = {1: [], available: []}
+        self.best = {}
+        self.trials = 0
+        self.since = 0.0
         self._use(1)
 
     @property
     def ms_per_step(self):
-        return {k: 1e3 * min(v) for k, v in self.samples.items() if v} if self.state != "watch" else {}
+        return {k: 1e3 * v for k, v in self.best.items()}
 
     def _use(self, k):
         import numba
@@ -87,16 +93,25 @@ class ThreadTrial:
         numba.set_num_threads(k)
 
     def after_chunk(self, steps, seconds):
-        if self.state == "done" or steps <= 0 or seconds < self.MIN_S:
+        if steps <= 0 or seconds < self.MIN_S:
             return
         per = seconds / steps
         if self.state == "watch":
             if per * 1e3 <= TRY_MS:
                 return
             self.state = "trial"
+        elif self.state == "done":
+            self.since += seconds
+            if self.since < self.RECHECK_S:
+                return
+            self.state = "trial"
+            self.samples = {1: [], self.available: []}
         self.samples[self.threads].append(per)
         if all(len(v) >= self.TRIALS for v in self.samples.values()):
-            self._use(min(self.samples, key=lambda k: (min(self.samples[k]), k)))
+            self.best = {k: min(v) for k, v in self.samples.items()}
+            self._use(min(self.best, key=lambda k: (self.best[k], k)))
             self.state = "done"
+            self.trials += 1
+            self.since = 0.0
         else:
             self._use(self.available if self.threads == 1 else 1)

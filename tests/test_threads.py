@@ -130,6 +130,10 @@ def test_thread_trial_takes_the_faster():
         # two threads slower (the other core busy): back to one, and it stays there
         t, asked = _trial([3.0, 4.0, 3.1, 5.0, 3.0, 3.0])
         assert asked == [1, 2, 1, 2, 1, 1] and t.threads == 1 and t.ms_per_step == {1: 3.0, 2: 4.0}
+        # RECHECK_S (20 s) of chunks after the choice, it tries again: here two threads have become slower
+        t, asked = _trial([20.0, 11.0, 21.0, 12.0, 11.0, 30.0, 15.0, 31.0, 14.0], steps=1000)  # chunks of 11-31 s
+        assert asked == [1, 2, 1, 2, 2, 2, 1, 2, 1] and t.threads == 1 and t.trials == 2
+        assert t.ms_per_step == {1: 14.0, 2: 30.0}
         # chunks too short to time do not count
         t = threads.ThreadTrial(2)
         t.after_chunk(1, 0.9 * threads.ThreadTrial.MIN_S)
