@@ -31,7 +31,7 @@ from .state import wall_offsets
 from .device import new_simulation
 from .guards import PAIRED_NOTE, paired_fraction
 from .integrate import Unstable, run
-from .threads import ThreadTrial, threads_for
+from .threads import thread_trial, threads_for
 
 
 class Progress:
@@ -208,8 +208,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
                    else threads_for(sim.P.n, threads_before))
     numba.set_num_threads(run_threads)
     # below the particle threshold, a run whose steps are long anyway tries all the caller's threads (sph.threads)
-    trial = (ThreadTrial(threads_before) if threads == 0 and run_threads < threads_before
-             and scene["numerics"]["device"] == "cpu" else None)
+    trial = thread_trial(threads, run_threads, threads_before) if scene["numerics"]["device"] == "cpu" else None
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if resume is None:

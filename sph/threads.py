@@ -58,6 +58,13 @@ def threads_for(n_particles, available):
 TRY_MS = 0.3  # one thread's ms per step from which a run tries all threads (below 0.3 ms a run is short anyway)
 
 
+def thread_trial(setting, run_threads, available):
+    """The ThreadTrial of a run with numerics.threads = `setting` that threads_for gave `run_threads` of the
+    caller's `available`, or None: only a run left to the solver (0) and put on one thread while more are
+    available (one that threads_for gave several keeps them)."""
+    return ThreadTrial(available) if setting == 0 and run_threads == 1 < available else None
+
+
 class ThreadTrial:
     """Threads by measurement for a run below the particle threshold with `available` > 1 threads
     (numerics.threads = 0): `after_chunk(steps, seconds)` after each chunk of compiled steps. It watches

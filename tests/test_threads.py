@@ -142,6 +142,20 @@ def test_thread_trial_takes_the_faster():
         numba.set_num_threads(old)
 
 
+def test_only_a_run_on_one_thread_of_several_is_tried():
+    import numba
+
+    old = numba.get_num_threads()
+    try:
+        assert threads.thread_trial(0, 2, 4) is None  # threads_for gave it 2 of 4: it keeps them
+        assert threads.thread_trial(1, 1, 2) is None  # numerics.threads = 1: the scene's own choice
+        assert threads.thread_trial(0, 1, 1) is None  # nothing more to try
+        t = threads.thread_trial(0, 1, 4)
+        assert isinstance(t, threads.ThreadTrial) and t.available == 4 and t.threads == 1
+    finally:
+        numba.set_num_threads(old)
+
+
 def test_a_run_with_a_thread_trial_gives_the_numbers_of_one_thread(monkeypatch, tmp_path):
     """run_scene with numerics.threads = 0 below the particle threshold and 2 threads available: the trial
     (forced here: every chunk timed) runs chunks on 1 and 2 threads, says which it kept and its figures in
