@@ -4,7 +4,6 @@ Bad input (a scene with a wrong key, an impossible value, particles outside the 
 file) prints one line naming what is wrong and exits with code 2, before anything is written.
 """
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -85,7 +84,9 @@ def _run(argv):
         again = f"; sph run --resume {out} continues from its last checkpoint" if (out / NAME).exists() else ""
         print(f"\nsph run: {e or 'interrupted'}; the outputs so far are in {out}{again}", file=sys.stderr)
         return 130
-    print(json.dumps({k: summary[k] for k in ("case", "status", "steps", "wall_time_s", "metrics")}, indent=1))
+    from .io import json_text
+
+    print(json_text({k: summary[k] for k in ("case", "status", "steps", "wall_time_s", "metrics")}, indent=1))
     return 0 if summary["status"] == "ok" else 3
 
 

@@ -49,9 +49,11 @@ def taylor_green(scene, pos):
     return vel, p
 
 
-def read_particle_file(path, dim):
+def read_particle_file(path, dim, rows=False):
     """(pos (dim, n), vel (dim, n), rho (n,) or None) from a CSV (columns x, y(, z), u, v(, w)[, rho]) or a
-    VTP (points; point data "velocity" or "vel" with dim or 3 components; optional "rho"). ValueError
+    VTP (points; point data "velocity" or "vel" with dim or 3 components; optional "rho"), of its fluid
+    particles: where the file has a `tag` (a run's own particle files), those with tag 0, the walls (tag != 0)
+    left out, as the scene makes its own. rows: also the file's row of each particle returned. ValueError
     names what is missing or wrong."""
     path = Path(path)
     if not path.is_file():
@@ -71,6 +73,7 @@ def read_particle_file(path, dim):
         pos = df[list(AXES[:dim])].to_numpy(np.float64).T
         vel = df[list(VELOCITY[:dim])].to_numpy(np.float64).T
         rho = df["rho"].to_numpy(np.float64) if "rho" in df.columns else None
+        tag = df["tag"].to_numpy() if "tag" in df.columns else None
     elif suffix == ".vtp":
         import pyvista as pv
 
@@ -86,14 +89,23 @@ def read_particle_file(path, dim):
         if vel.shape[0] < dim:
             raise ValueError(f"{path}: point data {name!r} has {vel.shape[0]} components, need {dim}")
         rho = np.asarray(mesh.point_data["rho"], dtype=np.float64) if "rho" in mesh.point_data else None
+        tag = np.asarray(mesh.point_data["tag"]) if "tag" in mesh.point_data else None
     else:
         raise ValueError(f"{path}: expected a .csv or .vtp file")
     if pos.shape[1] == 0:
         raise ValueError(f"{path}: holds no particle")
+    index = np.arange(pos.shape[1])
+    if tag is not None:
+        index = np.flatnonzero(tag == 0)
+        if index.size == 0:
+            raise ValueError(f"{path}: holds no fluid particle (every point's tag is not 0: walls)")
+        pos, vel = pos[:, index], vel[:, index]
+        rho = rho[index] if rho is not None else None
     for what, a in (("positions", pos), ("velocities", vel), ("rho", rho)):
         if a is not None and not np.all(np.isfinite(a)):
-            bad = int(np.flatnonzero(~np.all(np.isfinite(np.atleast_2d(a)), axis=0))[0])
+            bad = int(index[np.flatnonzero(~np.all(np.isfinite(np.atleast_2d(a)), axis=0))[0]])
             raise ValueError(f"{path}: {what} not finite (NaN or inf), first at row {bad}")
     if rho is not None and np.any(rho <= 0):
         raise ValueError(f"{path}: rho must be > 0")
-    return np.ascontiguousarray(pos), np.ascontiguousarray(vel), rho
+    out = np.ascontiguousarray(pos), np.ascontiguousarray(vel), rho
+    return out + (index,) if rows else out

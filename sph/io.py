@@ -47,7 +47,12 @@ def write_json(path, obj):
     """JSON as the standard has it: a NaN or inf (a metric that could not be measured) is written as null, which
     every reader takes (Python's json writes NaN, which JavaScript's JSON.parse refuses); read_json reads a
     metric's null back as NaN."""
-    write_text(path, json.dumps(_finite(obj), indent=2, default=_json_default, allow_nan=False) + "\n")
+    write_text(path, json_text(obj) + "\n")
+
+
+def json_text(obj, indent=2):
+    """`obj` as standard JSON text (NaN and inf as null: write_json)."""
+    return json.dumps(_finite(obj), indent=indent, default=_json_default, allow_nan=False)
 
 
 def _finite(o):

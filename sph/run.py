@@ -35,27 +35,51 @@ from .threads import thread_trial, threads_for
 
 
 class Progress:
-    """Steps, simulated time and ETA on stderr, about every 2 s (a line each 10 s when not a terminal)."""
+    """Steps, simulated time and ETA on stderr, about every 2 s (a line each 10 s when not a terminal).
+    The ETA is the rate since the first line's (sim.t, wall) carried to t_end: a first run's compile (in its
+    first steps: up to a minute) would make it hours."""
 
     def __init__(self, name, stream=sys.stderr):
         self.name, self.stream = name, stream
         self.tty = stream.isatty()
         self.last = 0.0
+        self.first = None  # (t, wall) at the first line
 
     def __call__(self, sim, t_end, wall):
         if not self.tty and wall - self.last < 10.0:
             return
         self.last = wall
         frac = sim.t / t_end if t_end > 0 else 1.0
-        eta = wall * (1 - frac) / frac if frac > 0 else float("nan")
+        if self.first is None:
+            self.first = (sim.t, wall)
+        t1, w1 = self.first
+        eta = f"{(wall - w1) * (t_end - sim.t) / (sim.t - t1):.0f} s" if sim.t > t1 and wall > w1 else "..."
         line = (f"{self.name}: step {sim.steps}  t = {sim.t:.4g}/{t_end:.4g} s ({100 * frac:.0f} %)  "
-                f"dt = {sim.dt:.2e} ({sim.dt_limit})  wall {wall:.0f} s  ETA {eta:.0f} s")
+                f"dt = {sim.dt:.2e} ({sim.dt_limit})  wall {wall:.0f} s  ETA {eta}")
         self.stream.write(("\r" + line + "   ") if self.tty else line + "\n")
         self.stream.flush()
 
     def close(self):
         if self.tty:
             self.stream.write("\n")
+
+
+MACH_HINT = 0.1  # |u|max / c0 above which the density error of weakly compressible SPH passes ~1 % (~Ma^2)
+
+
+def mach_hint(scene, rows):
+    """A line for an unstable run whose fluid, before it went unstable (`rows`: its diagnostics rows at the
+    outputs), was faster than MACH_HINT c0: the density varies by ~(|u|/c0)^2, and physics.c0 (default 10 m/s)
+    is to be >= 10 times the fastest speed expected (a new user's 0.6 m column at the defaults: 0.36 c0, stopped
+    at 0.21 rho0 error). Else ""."""
+    c0 = scene["physics"]["c0"]
+    umax = max((r["umax"] for r in rows if math.isfinite(r["umax"])), default=0.0)
+    if umax <= MACH_HINT * c0:
+        return ""
+    return (f"{scene.name}: note: the fluid reached |u| = {umax:.3g} m/s before it went unstable, {umax / c0:.2f} "
+            f"of physics.c0 = {c0:g} m/s: weakly compressible SPH keeps the density within ~1 % for |u| <= 0.1 c0 "
+            "(Monaghan 1994); set c0 to 10 times the fastest speed expected (a column of height H falling: "
+            "sqrt(2 g H))")
 
 
 def verlet_viscous_hint(scene, sim):
@@ -169,10 +193,19 @@ RUN_FILES = ("particles.pvd", "surface.pvd", "diagnostics.csv", "probes.csv", "s
 RUN_SERIES = {"particles": "particles_*.vtp", "surface": "surface_*.vtp"}
 
 
+# the files by which a folder is known to hold an earlier run (a finished, stopped or killed one: the series'
+# .pvd is written at its first output, the checkpoint at its first checkpoint)
+RUN_MARKS = ("summary.json", "diagnostics.csv", "particles.pvd", "surface.pvd", checkpoint.NAME)
+
+
 def clear_previous_run(out):
     """Remove what an earlier run left in `out` (RUN_FILES, the particle and surface series, the analyses'
     tables named in its summary.json), so that a new run into the same folder is not mixed with the old one's
-    files; other files are left alone."""
+    files; other files are left alone. A folder with none of RUN_MARKS holds no earlier run: nothing in it is
+    removed, whatever the names of its files (a user's own probes.csv stays). Returns the number removed."""
+    if not any((out / m).is_file() for m in RUN_MARKS):
+        return 0
+    removed = 0
     names = list(RUN_FILES)
     try:
         names += list(json.loads((out / "summary.json").read_text()).get("files", []))
@@ -182,9 +215,12 @@ def clear_previous_run(out):
         f = out / name
         if f.is_file() and f.parent == out:
             f.unlink()
+            removed += 1
     for sub, pattern in RUN_SERIES.items():
         for f in (out / sub).glob(pattern):
             f.unlink()
+            removed += 1
+    return removed
 
 
 def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=None, resume=None, probes=None):
@@ -211,8 +247,9 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     trial = thread_trial(threads, run_threads, threads_before) if scene["numerics"]["device"] == "cpu" else None
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    if resume is None:
-        clear_previous_run(out)
+    if resume is None and (n := clear_previous_run(out)):
+        print(f"{scene.name}: note: {out} held an earlier run: its {n} files removed (the other files stay)",
+              file=sys.stderr)
     particle_times = output_times(scene)
     t_end = scene["numerics"]["t_end"]
     tol = 1e-9 * max(1.0, t_end)
@@ -315,17 +352,20 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
                 next_stop=next_stop, trial=trial)
     except Unstable as e:
         status, reason, info = "unstable", str(e), e.info
+        good = list(diag)  # the outputs' rows before the failure (the row appended below is the failed state)
         if "P" in last_good:
             io.write_vtp(out / "last_good.vtp", io.particles_polydata(last_good["P"], scene.dx))
         diag.append(sim.diagnostics_row())
         print(f"\n{scene.name}: UNSTABLE: {e}", file=sys.stderr)
         for hint in (verlet_viscous_hint(scene, sim), summation_surface_hint(scene, sim, e.info),
-                     wall_suction_hint(scene, sim, e.info)):
+                     wall_suction_hint(scene, sim, e.info), mach_hint(scene, good)):
             if hint:
                 print(hint, file=sys.stderr)
     except KeyboardInterrupt:  # Ctrl-C: the outputs so far, and a summary that says so; then stop the caller
         status, reason = "interrupted", f"interrupted at step {sim.steps}, t = {sim.t:.6g} s"
-        if sim.stats is not None:  # None: stopped before the first evaluation (while compiling)
+        # sim.stats None: stopped before the first evaluation (while compiling); a stop right after an output
+        # has that output's row already (it was written twice: a new user's resumed run)
+        if sim.stats is not None and not (diag and diag[-1]["step"] == sim.steps):
             diag.append(sim.diagnostics_row())
     finally:
         numba.set_num_threads(threads_before)

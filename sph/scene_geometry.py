@@ -47,7 +47,8 @@ def check_geometry(data, file, err):
         key = f"fluid[{i}]"
         kind = b.get("kind") if isinstance(b, dict) else None
         if kind not in FLUID_KEYS:
-            err("geometry", key + ".kind", f"expected one of {sorted(FLUID_KEYS)}, got {kind!r}")
+            err("geometry", key + ".kind", f"missing: expected one of {sorted(FLUID_KEYS)}" if kind is None
+                else f"expected one of {sorted(FLUID_KEYS)}, got {kind!r}")
         extra = set(b) - FLUID_KEYS[kind]
         if extra:
             err("geometry", f"{key}.{sorted(extra)[0]}", f"unknown key for kind {kind!r}; expected {sorted(FLUID_KEYS[kind])}")
@@ -55,6 +56,11 @@ def check_geometry(data, file, err):
             b.setdefault("packing", "lattice")
             if b["packing"] not in PACKINGS:
                 err("geometry", f"{key}.packing", f"expected one of {list(PACKINGS)}, got {b['packing']!r}")
+            gravity = data["physics"]["gravity"]  # "none" or dim numbers (checked before the geometry)
+            if b["packing"] == "rings" and gravity != "none" and any(x != 0 for x in gravity):
+                err("geometry", f"{key}.packing", "\"rings\" (circular / spherical shells: drops and annuli without "
+                    "gravity) is for scenes without gravity: its particles start at rest and at rho0, not in the "
+                    "hydrostatic state a lattice block gets; use \"lattice\" (physics.gravity is set)")
         if kind == "polar":
             _check_polar(b, key, dim, err)
         if kind == "annulus":
@@ -139,7 +145,7 @@ def _check_particle_file(data, file, err):
     path = (base / raw).resolve()
     dim, g = data["case"]["dim"], data["geometry"]
     try:
-        pos, _, _ = read_particle_file(path, dim)
+        pos, _, _, rows = read_particle_file(path, dim, rows=True)
     except ValueError as e:
         err("initial", "file", str(e))
     lo, hi = g["domain_min"], g["domain_max"]
@@ -147,7 +153,7 @@ def _check_particle_file(data, file, err):
         out = (pos[ax] < lo[ax]) | (pos[ax] > hi[ax])
         if out.any():
             err("initial", "file", f"{path}: {int(out.sum())} particles outside the domain on axis {'xyz'[ax]} "
-                f"(first at row {int(out.argmax())})")
+                f"(first at row {int(rows[out.argmax()])})")
     return str(path)
 
 

@@ -379,7 +379,9 @@ def build_particles(scene):
         depth_top = np.concatenate([depth_top, np.full(nw, np.nan)])
         inner = np.concatenate([inner, np.zeros(nw, dtype=bool)])
     if not is_fluid.any():
-        raise ValueError(f"scene {scene.name}: the fluid blocks hold no particle at dx = {dx:g} m")
+        raise ValueError(f"{scene.path}: [geometry] fluid: the blocks hold no particle at dx = {dx:g} m "
+                         f"(case.length_scale / numerics.resolution = {scene['numerics']['resolution']:g}): make "
+                         "them larger than dx, or the resolution higher")
     is_wall = ~inner
     keep = is_fluid | is_wall
     pts, is_fluid, depth_top, vol = pts[:, keep], is_fluid[keep], depth_top[keep], vol[keep]

@@ -244,3 +244,112 @@ def test_settings_the_models_do_not_read_are_named():
     d["fluid"] = {"nu": 1e-6}
     note = unused_settings_note(scene_from_dict(d, name="folder_tank"))
     assert "physics.viscosity_correction" in note and "'mueller_2003'" in note and "physics.surface_offset" in note
+
+
+def test_a_folder_without_an_earlier_run_keeps_its_files(tmp_path):
+    """Only a folder that holds an earlier run (its summary.json, diagnostics.csv, .pvd or checkpoint) has that
+    run's files removed: a user's own probes.csv or particles/particles_0099.vtp in a fresh folder stays (a new
+    user's probe: both were deleted)."""
+    (tmp_path / "particles").mkdir()
+    (tmp_path / "probes.csv").write_text("mine")
+    (tmp_path / "particles" / "particles_0099.vtp").write_text("mine")
+    run_scene(_scene(interval=0.005, surface=False), tmp_path, progress=False)
+    assert (tmp_path / "probes.csv").read_text() == "mine"
+    assert (tmp_path / "particles" / "particles_0099.vtp").read_text() == "mine"
+    assert len(list((tmp_path / "particles").glob("particles_000*.vtp"))) == 3
+
+
+def test_an_unstable_run_faster_than_a_tenth_of_c0_names_c0():
+    """A run stopped by a guard rail whose fluid outran 0.1 c0 before it says so, with the rule c0 >= 10 |u|max
+    (a new user's column at the default c0 = 10 m/s reached 3.55 m/s and stopped at 0.21 rho0 error, silent on
+    c0); one that stayed below it gets no such line."""
+    from sph.run import mach_hint
+
+    s = _scene()
+    assert mach_hint(s, [{"umax": 0.5}, {"umax": 1.4}]) == ""
+    hint = mach_hint(s, [{"umax": 0.5}, {"umax": 3.0}, {"umax": float("nan")}])
+    assert "0.20 of physics.c0 = 15 m/s" in hint and "10 times the fastest speed" in hint
+
+
+def test_a_runs_own_particle_file_starts_a_run_from_its_fluid(tmp_path):
+    """initial.file = a run's own particles_NNNN.vtp: its wall particles (tag 1) are left out, as the scene makes
+    its own (they were read as fluid outside the domain: "258 particles outside the domain")."""
+    import pyvista as pv
+
+    from sph.initial import read_particle_file
+
+    _, sim = run_scene(_scene(interval=0.005, surface=False), tmp_path / "a", progress=False)
+    f = tmp_path / "a" / "particles" / "particles_0002.vtp"
+    tag = np.asarray(pv.read(f).point_data["tag"])
+    assert (tag != 0).any()
+    pos, vel, rho, rows = read_particle_file(f, 2, rows=True)
+    assert pos.shape[1] == sim.P.n_fluid == np.count_nonzero(tag == 0) and list(rows) == list(np.flatnonzero(tag == 0))
+    d = json.loads(json.dumps(TANK))
+    d["geometry"].pop("fluid")
+    d["initial"] = {"file": str(f)}
+    d["output"].update(interval=0.005, surface=False)
+    summary, sim2 = run_scene(scene_from_dict(d, name="folder_tank"), tmp_path / "b", progress=False)
+    assert summary["status"] == "ok" and sim2.P.n_fluid == sim.P.n_fluid
+
+
+def test_the_analyses_series_end_at_t_end():
+    """t_end between two output intervals: the analyses' times end with t_end, as the run's outputs do (series.csv
+    stopped at the last multiple of the interval: a new user's t_end = 0.012 s at interval 0.005)."""
+    from validation.cases import _interval_times
+
+    d = json.loads(json.dumps(TANK))
+    d["numerics"]["t_end"] = 0.012
+    d["output"]["interval"] = 0.005
+    assert _interval_times(scene_from_dict(d, name="folder_tank")) == [0.0, 0.005, 0.01, 0.012]
+
+
+def test_the_progress_eta_leaves_out_the_compile():
+    """The ETA is the rate since the first progress line: a first run's step 1 after a 32 s compile said
+    "ETA 7333 s" for a run that ended a second later (a new user's first run)."""
+    import io as _io
+    from types import SimpleNamespace
+
+    from sph.run import Progress
+
+    out = _io.StringIO()
+    p = Progress("x", stream=out)
+    p.tty = True  # a line at every call
+    p(SimpleNamespace(steps=1, t=0.0004, dt=4e-4, dt_limit="cfl"), 0.1, 32.0)
+    p(SimpleNamespace(steps=126, t=0.0504, dt=4e-4, dt_limit="cfl"), 0.1, 33.0)
+    first, second = out.getvalue().strip("\r ").split("\r")
+    assert first.rstrip().endswith("ETA ...") and second.rstrip().endswith("ETA 1 s"), out.getvalue()
+
+
+def test_sph_run_prints_standard_json(tmp_path, capsys):
+    """The summary `sph run` prints is strict JSON, as summary.json is: a metric a short run cannot measure is
+    null there (it printed NaN, which JSON.parse refuses)."""
+    from pathlib import Path
+
+    from sph.cli import main
+
+    case = Path(__file__).resolve().parents[1] / "cases" / "dam_break_2d.toml"
+    code = main(["run", str(case), "--set", "numerics.t_end=0.01", "--set", "numerics.resolution=10", "--out",
+                 str(tmp_path / "r"), "--quiet"])
+    text = capsys.readouterr().out
+    printed = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-standard constant {c}"))
+    assert code == 0 and printed["status"] == "ok" and None in printed["metrics"].values(), text
+
+
+def test_ctrl_c_while_an_output_is_written_gives_one_row_for_it(tmp_path, monkeypatch):
+    """Ctrl-C while an output's files are written (after its diagnostics row): the interrupted state is that
+    output's, and diagnostics.csv holds its row once (twice before: a new user's interrupted resume)."""
+    from sph import io
+
+    write_pvd, calls = io.write_pvd, []
+
+    def interrupted_pvd(path, series):
+        calls.append(path)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        write_pvd(path, series)
+
+    monkeypatch.setattr(io, "write_pvd", interrupted_pvd)
+    with pytest.raises(KeyboardInterrupt):
+        run_scene(_scene(surface=False), tmp_path, progress=False)
+    d = pd.read_csv(tmp_path / "diagnostics.csv")
+    assert len(d) == 3 and d["step"].is_unique, d

@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 from sph.probes import Probes
+from sph.run import output_times
 
 from . import analytic, metrics
 from .cavity import Cavity
@@ -302,7 +303,7 @@ def _fluid_about_centre(P):
 
 
 def _interval_times(scene):
-    t_end = scene["numerics"]["t_end"]
-    dt = scene["output"]["interval"] or t_end / 50
-    return list(np.arange(0.0, t_end + 0.5 * dt, dt))
+    """The run's output times (sph.run.output_times: every output.interval, and t_end, where a run ends
+    between two), so the analyses' series end at the run's last state."""
+    return output_times(scene)
 
