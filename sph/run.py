@@ -152,6 +152,18 @@ def unused_settings_note(scene):
     return f"{scene.name}: note: not used by this scene's models: " + "; ".join(unused) if unused else ""
 
 
+def moving_wall_viscosity_note(scene):
+    """A line for artificial viscosity beside a moving wall face: its pairs, nonlinear in v_ij, see the wall's
+    particles at rest (cases/README: wall_velocity), a drag on the fluid along the face. Else ""."""
+    faces = sorted(scene["geometry"]["wall_velocity"])
+    alpha = scene["physics"]["artificial_viscosity"]
+    if not faces or alpha == 0:
+        return ""
+    return (f"{scene.name}: note: physics.artificial_viscosity = {alpha:g} beside the moving wall face "
+            f"{', '.join(faces)}: its pairs see that wall at rest, a drag on the fluid along it; keep it 0 beside a "
+            "moving wall (cases/README: wall_velocity)")
+
+
 def wall_suction_hint(scene, sim, info):
     """A line for a run stopped by a fluid particle through a wall while its own pressure was below p_b: in
     tension (a thin sheet running up a wall) it is drawn into the wall's layers by its pairs with them
@@ -232,7 +244,8 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     for face, off in wall_offsets(scene):  # a domain that is not a whole number of dx long (sph.state.wall_offsets)
         print(f"{scene.name}: note: the wall {face}'s first particle layer sits {off:.2f} dx behind its face, not "
               f"0.5 (the domain is not a whole number of dx = {scene.dx:.4g} m long on that axis)", file=sys.stderr)
-    for note in (summation_start_note(scene), unused_settings_note(scene)) if resume is None else ():
+    for note in ((summation_start_note(scene), unused_settings_note(scene), moving_wall_viscosity_note(scene))
+                 if resume is None else ()):
         if note:
             print(note, file=sys.stderr)
     if progress and resume is None and scene["numerics"]["device"] == "cpu" and not is_compiled(sim.mod.__name__):
@@ -242,6 +255,10 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     threads = scene["numerics"]["threads"]
     run_threads = (min(threads, numba.config.NUMBA_NUM_THREADS) if threads > 0
                    else threads_for(sim.P.n, threads_before))
+    if threads > numba.config.NUMBA_NUM_THREADS:
+        print(f"{scene.name}: note: numerics.threads = {threads}, but this process has "
+              f"{numba.config.NUMBA_NUM_THREADS} (the cores, or NUMBA_NUM_THREADS): the run takes "
+              f"{run_threads}", file=sys.stderr)
     numba.set_num_threads(run_threads)
     # below the particle threshold, a run whose steps are long anyway tries all the caller's threads (sph.threads)
     trial = thread_trial(threads, run_threads, threads_before) if scene["numerics"]["device"] == "cpu" else None

@@ -353,3 +353,32 @@ def test_ctrl_c_while_an_output_is_written_gives_one_row_for_it(tmp_path, monkey
         run_scene(_scene(surface=False), tmp_path, progress=False)
     d = pd.read_csv(tmp_path / "diagnostics.csv")
     assert len(d) == 3 and d["step"].is_unique, d
+
+
+def test_more_threads_than_the_process_has_are_said(tmp_path, capsys):
+    """numerics.threads above the process's Numba threads runs on those, and says so (it was silent)."""
+    import numba
+
+    n = numba.config.NUMBA_NUM_THREADS
+    d = json.loads(json.dumps(TANK))
+    d["numerics"]["threads"] = n + 62
+    d["output"].update(interval=0.005, surface=False)
+    summary, _ = run_scene(scene_from_dict(d, name="folder_tank"), tmp_path, progress=False)
+    assert summary["threads"] == n
+    assert f"numerics.threads = {n + 62}, but this process has {n}" in capsys.readouterr().err
+
+
+def test_artificial_viscosity_beside_a_moving_wall_is_said():
+    """The artificial viscosity sees a moving wall at rest (cases/README: keep it 0 there): a scene with both
+    gets a note naming the face; one at rest or with alpha = 0 none."""
+    from sph.run import moving_wall_viscosity_note
+
+    d = json.loads(json.dumps(TANK))
+    assert moving_wall_viscosity_note(scene_from_dict(d, name="folder_tank")) == ""
+    d["geometry"]["walls"] = ["x-", "x+", "y-", "y+"]
+    d["geometry"]["wall_velocity"] = {"y+": [1.0, 0.0]}
+    d["geometry"]["domain_max"] = [0.2, 0.1]
+    note = moving_wall_viscosity_note(scene_from_dict(d, name="folder_tank"))
+    assert "artificial_viscosity = 0.02 beside the moving wall face y+" in note
+    d["physics"]["artificial_viscosity"] = 0.0
+    assert moving_wall_viscosity_note(scene_from_dict(d, name="folder_tank")) == ""
