@@ -58,9 +58,9 @@ def check_geometry(data, file, err):
                 err("geometry", f"{key}.packing", f"expected one of {list(PACKINGS)}, got {b['packing']!r}")
             gravity = data["physics"]["gravity"]  # "none" or dim numbers (checked before the geometry)
             if b["packing"] == "rings" and gravity != "none" and any(x != 0 for x in gravity):
-                err("geometry", f"{key}.packing", "\"rings\" (circular / spherical shells: drops and annuli without "
-                    "gravity) is for scenes without gravity: its particles start at rest and at rho0, not in the "
-                    "hydrostatic state a lattice block gets; use \"lattice\" (physics.gravity is set)")
+                err("geometry", f"{key}.packing", "\"rings\" (circular / spherical shells: drops and annuli) is for "
+                    "scenes without gravity: its particles start at the block's pressure, not in the hydrostatic "
+                    "state a lattice block gets; use \"lattice\" (physics.gravity is set)")
         if kind == "polar":
             _check_polar(b, key, dim, err)
         if kind == "annulus":
