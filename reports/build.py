@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 
 from .fmt import fmt_bytes
-from .site import prepare_out, site_size, write_site
+from .site import prepare_out, report_jobs, site_size, write_site
 from .table import ReportInputError, load_table, rows_to_runs
 
 __all__ = ["ReportInputError", "build_report", "main_report"]
@@ -38,6 +38,7 @@ def build_report(table_path: str | Path, out_dir: str | Path = "reports/site", r
     cases_dir: where <case>.toml lie (default ./cases, then the repository's cases/)."""
     table_path, out_dir = Path(table_path), Path(out_dir)
     runs_root = Path(runs_root) if runs_root else None
+    report_jobs()  # a bad SPH_REPORT_JOBS stops here, before anything is written
     df = load_table(table_path)
     if df.empty:
         raise ReportInputError(f"results table {table_path} has no rows")

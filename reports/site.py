@@ -93,12 +93,27 @@ def _one_case_page(site, case, runs, grows, common, cases_dir):
     return _case_page(_env(), site, case, runs, grows, common, cases_dir)
 
 
+def report_jobs():
+    """The case pages' worker processes: $SPH_REPORT_JOBS (a positive integer; 1: in this process), else the
+    cores. ReportInputError naming the variable for any other value."""
+    v = os.environ.get("SPH_REPORT_JOBS", "")
+    if v == "":
+        return os.cpu_count() or 1
+    try:
+        jobs = int(v)
+    except ValueError:
+        jobs = 0
+    if jobs < 1:
+        raise ReportInputError(f"SPH_REPORT_JOBS = {v!r}: expected a positive integer of worker processes "
+                               "(1: the pages in this process)")
+    return jobs
+
+
 def _case_pages(site, cases, runs, grows, common, cases_dir):
     """(summary, manifest) of each case page, in the order of `cases`. The pages are independent and their
     figures (matplotlib, pyvista) are most of a report's time, so with several cases they are written by
-    worker processes, one per core (SPH_REPORT_JOBS, default the cores; 1: in this process)."""
-    jobs = int(os.environ.get("SPH_REPORT_JOBS", 0) or os.cpu_count() or 1)
-    jobs = max(1, min(jobs, len(cases) // MIN_CASES_PER_JOB))
+    worker processes, one per core (report_jobs)."""
+    jobs = max(1, min(report_jobs(), len(cases) // MIN_CASES_PER_JOB))
     if jobs == 1:
         return [_one_case_page(site, c, runs, grows, common, cases_dir) for c in cases]
     # spawn: a fork would copy this process's threads (OpenMP, VTK) in whatever state they are

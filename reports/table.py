@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -89,9 +90,12 @@ def load_table(table_path: str | Path) -> pd.DataFrame:
     missing = [c for c in REQUIRED_COLUMNS if c not in df.columns]
     if missing:
         raise ReportInputError(f"results table {p} lacks required columns: {', '.join(missing)}")
-    for col, default in OPTIONAL_COLUMNS.items():
-        if col not in df.columns:
-            df[col] = default
+    filled = [col for col in OPTIONAL_COLUMNS if col not in df.columns]
+    for col in filled:
+        df[col] = OPTIONAL_COLUMNS[col]
+    if filled:  # a table from elsewhere, or cut down: the pages leave out what needs these (said, not silent)
+        print(f"report: note: the table {p} has no column {', '.join(filled)}: the pages show it as missing "
+              "(and leave out the figures that need it)", file=sys.stderr)
     return df.reset_index(drop=True)
 
 

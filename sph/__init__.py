@@ -35,10 +35,14 @@ def _load_tbb():
 # compiled in the process and the same module loaded from Numba's cache differ by rounding (droplet_3d: colour_pairs'
 # normals, 6e-16 of acc after one evaluation; two fresh compiles agree to the bit, as do two cache loads), and two
 # pytest workers on one empty cache can give a process some functions of each kind.)
+# Numba's layer choices that take TBB first where it loads (numba/np/ufunc/parallel.py: _launch_threads)
+TBB_FIRST = ("tbb", "default", "safe", "threadsafe", "forksafe")
+TBB_LOADED = False
 if "NUMBA_THREADING_LAYER" not in os.environ:
-    os.environ["NUMBA_THREADING_LAYER"] = "tbb" if _load_tbb() else "omp"
-elif os.environ["NUMBA_THREADING_LAYER"] in ("tbb", "default", "safe", "threadsafe"):
-    _load_tbb()
+    TBB_LOADED = _load_tbb()
+    os.environ["NUMBA_THREADING_LAYER"] = "tbb" if TBB_LOADED else "omp"
+elif os.environ["NUMBA_THREADING_LAYER"] in TBB_FIRST:
+    TBB_LOADED = _load_tbb()
 
 # With GNU OpenMP (NUMBA_THREADING_LAYER=omp, or no TBB): a short spin: a thread that finishes a parallel region
 # waits actively for 1000 spins (~50 us) before it sleeps. A step launches ~8 parallel regions back to back;

@@ -50,8 +50,14 @@ numba_compile.install()  # a faster Numba copy propagation, same machine code (s
 
 
 def cache_dir():
+    """The folder of the generated modules and their machine code: $SPH_CACHE_DIR, else
+    ~/.cache/sph-validate; made if missing (ValueError naming it when it cannot be: `sph run` exits 2)."""
     d = Path(os.environ.get("SPH_CACHE_DIR", Path.home() / ".cache" / "sph-validate"))
-    d.mkdir(parents=True, exist_ok=True)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise ValueError(f"the compile cache {d} (SPH_CACHE_DIR) is not a folder that can be made: "
+                         f"{e.strerror or e}") from None
     return d
 
 

@@ -29,6 +29,8 @@ process): droplet_3d at R/dx 10 (4,389 particles) 17.6 / 10.3, at 8 (2,271) 9.6 
 """
 import os
 
+from . import TBB_FIRST, TBB_LOADED
+
 PARALLEL_MIN_PARTICLES = {"tbb": 10_000, "omp": 20_000}  # by threading layer (module docstring)
 
 
@@ -37,7 +39,8 @@ def parallel_min_particles():
     (ValueError naming the variable if it is not a non-negative integer)."""
     v = os.environ.get("SPH_PARALLEL_MIN_PARTICLES")
     if v is None or v == "":
-        return PARALLEL_MIN_PARTICLES["tbb" if os.environ.get("NUMBA_THREADING_LAYER") == "tbb" else "omp"]
+        layer = os.environ.get("NUMBA_THREADING_LAYER")
+        return PARALLEL_MIN_PARTICLES["tbb" if layer == "tbb" or (layer in TBB_FIRST and TBB_LOADED) else "omp"]
     try:
         n = int(v)
     except ValueError:

@@ -357,3 +357,42 @@ def test_droplet_analysis_shorter_than_a_period(tmp_path, capsys):
     code, err = _run_main(["run", str(REPO / "cases" / "droplet_2d.toml"), "--set", "numerics.t_end=0.04",
                            "--set", "numerics.resolution=10", "--out", str(out)], capsys)
     assert code == 2 and "shorter than one period of mode 2" in err and not out.exists()
+
+
+def test_bad_environment_exits_2(good_scene, tmp_path, monkeypatch, rejected):
+    """Documented variables with values they cannot take stop the command with exit 2 naming the variable, before
+    anything is written (SPH_REPORT_JOBS=abc and SPH_CACHE_DIR at a file gave tracebacks: a new user's probe)."""
+    table = tmp_path / "t.parquet"
+    import pandas as pd
+
+    pd.DataFrame({"run_key": ["a"], "case": ["c"], "solver": ["sph"], "status": ["ok"]}).to_parquet(table)
+    for bad in ("abc", "0", "-3"):
+        monkeypatch.setenv("SPH_REPORT_JOBS", bad)
+        rejected(["report", "--table", str(table), "--out", str(tmp_path / "site")], tmp_path / "site",
+                 ["SPH_REPORT_JOBS", repr(bad), "positive integer"])
+    monkeypatch.delenv("SPH_REPORT_JOBS")
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    monkeypatch.setenv("SPH_CACHE_DIR", str(a_file))
+    rejected(["run", str(good_scene), "--out", str(tmp_path / "run")], tmp_path / "run",
+             ["SPH_CACHE_DIR", str(a_file), "not a folder"])
+
+
+def test_validate_cases_without_names_exits_2(tmp_path, rejected):
+    """`sph validate --cases` with no name ran the whole sweep; it is an error now."""
+    rejected(["validate", "--quick", "--cases", "--table", str(tmp_path / "t.parquet")], tmp_path / "t.parquet",
+             ["--cases names no case"])
+
+
+def test_report_says_which_columns_it_filled_in(tmp_path, capsys):
+    """A table without some of the sweep's columns (resolution, run_dir, ...) builds, and says which it lacks (it
+    was silent while its pages lost figures)."""
+    import pandas as pd
+
+    from reports.table import load_table
+
+    table = tmp_path / "t.parquet"
+    pd.DataFrame({"run_key": ["a"], "case": ["c"], "solver": ["sph"], "status": ["ok"]}).to_parquet(table)
+    df = load_table(table)
+    err = capsys.readouterr().err
+    assert "resolution" in df.columns and "has no column" in err and "resolution" in err and "run_dir" in err

@@ -14,6 +14,12 @@ def test_small_runs_take_one_thread(monkeypatch):
     for layer, per in threads.PARALLEL_MIN_PARTICLES.items():
         monkeypatch.setenv("NUMBA_THREADING_LAYER", layer)
         assert threads.parallel_min_particles() == per
+    # "default" (and Numba's other choices that try TBB first) is TBB where it loads (a new user's probe: 20000)
+    monkeypatch.setenv("NUMBA_THREADING_LAYER", "default")
+    import sph
+
+    assert threads.parallel_min_particles() == threads.PARALLEL_MIN_PARTICLES["tbb" if sph.TBB_LOADED else "omp"]
+    monkeypatch.setenv("NUMBA_THREADING_LAYER", "tbb")
     per = threads.parallel_min_particles()
     assert threads.threads_for(per - 1, 2) == 1
     assert threads.threads_for(per, 2) == 2

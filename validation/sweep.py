@@ -162,6 +162,9 @@ def main_validate(argv=None):
     ap.add_argument("--out-root", default=None, help="with --scheduler: runs folder on the workers (a shared path)")
     args = ap.parse_args(argv)
     known = {p.stem for p in CASES_DIR.glob("*.toml") if not p.stem.startswith("_") and ".gates" not in p.name}
+    if args.cases == []:  # `--cases` with no name ran the whole sweep
+        print(f"sph validate: error: --cases names no case; expected some of {sorted(known)}", file=sys.stderr)
+        return 2
     if args.cases:
         bad = [c for c in args.cases if c not in known]
         if bad:
