@@ -26,10 +26,12 @@ def _run(argv):
         print(f"sph run: error: {msg}", file=sys.stderr)
         return 2
 
+    from .scheme import cache_dir
     from .threads import parallel_min_particles
 
-    try:
-        parallel_min_particles()  # a bad $SPH_PARALLEL_MIN_PARTICLES: exit 2 before anything is written
+    try:  # a bad $SPH_PARALLEL_MIN_PARTICLES or $SPH_CACHE_DIR: exit 2 before anything is written
+        parallel_min_particles()
+        cache_dir()
     except ValueError as e:
         return fail(e)
     try:  # the case's analysis, when the suite is installed beside the solver
