@@ -369,13 +369,12 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
                 next_stop=next_stop, trial=trial)
     except Unstable as e:
         status, reason, info = "unstable", str(e), e.info
-        good = list(diag)  # the outputs' rows before the failure (the row appended below is the failed state)
         if "P" in last_good:
             io.write_vtp(out / "last_good.vtp", io.particles_polydata(last_good["P"], scene.dx))
         diag.append(sim.diagnostics_row())
         print(f"\n{scene.name}: UNSTABLE: {e}", file=sys.stderr)
         for hint in (verlet_viscous_hint(scene, sim), summation_surface_hint(scene, sim, e.info),
-                     wall_suction_hint(scene, sim, e.info), mach_hint(scene, good)):
+                     wall_suction_hint(scene, sim, e.info), mach_hint(scene, diag[:-1])):  # [-1]: the failed state
             if hint:
                 print(hint, file=sys.stderr)
     except KeyboardInterrupt:  # Ctrl-C: the outputs so far, and a summary that says so; then stop the caller

@@ -347,8 +347,6 @@ def build_particles(scene):
         depth_top[is_fluid] = column_depths(pts[:, is_fluid], depth_top[is_fluid], int(np.flatnonzero(gvec)[0]),
                                             -np.sign(gvec[gvec != 0][0]), dx)
     vol = np.full(pts.shape[1], dx**dim)
-    if ring_pts and gnorm > 0:
-        raise ValueError("packing = \"rings\" (drops, annuli) is for scenes without gravity")
     if scene["initial"]["file"]:  # fluid particles from a file (checked by the scene), volume dx^dim each
         fp, fv, frho = read_particle_file(scene["initial"]["file"], dim)
         _refuse_overlap(fp, np.concatenate([pts[:, is_fluid]] + ring_pts, axis=1), dx, scene["initial"]["file"])

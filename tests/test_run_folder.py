@@ -295,12 +295,12 @@ def test_a_runs_own_particle_file_starts_a_run_from_its_fluid(tmp_path):
 def test_the_analyses_series_end_at_t_end():
     """t_end between two output intervals: the analyses' times end with t_end, as the run's outputs do (series.csv
     stopped at the last multiple of the interval: a new user's t_end = 0.012 s at interval 0.005)."""
-    from validation.cases import _interval_times
+    from validation.cases import DamBreak
 
     d = json.loads(json.dumps(TANK))
     d["numerics"]["t_end"] = 0.012
     d["output"]["interval"] = 0.005
-    assert _interval_times(scene_from_dict(d, name="folder_tank")) == [0.0, 0.005, 0.01, 0.012]
+    assert DamBreak(scene_from_dict(d, name="folder_tank")).times() == [0.0, 0.005, 0.01, 0.012]
 
 
 def test_the_progress_eta_leaves_out_the_compile():

@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from sph.probes import Probes
-from sph.run import output_times
+from sph.run import output_times  # every output.interval and t_end: the analyses' series end at the run's end
 
 from . import analytic, metrics
 from .cavity import Cavity
@@ -55,7 +55,7 @@ class DamBreak:
         self.rows = []
 
     def times(self):
-        return _interval_times(self.scene)
+        return output_times(self.scene)
 
     def observe(self, sim):
         P, dx = sim.P, self.scene.dx
@@ -96,7 +96,7 @@ class Droplet:
                              "without)")
 
     def times(self):
-        return _interval_times(self.scene)
+        return output_times(self.scene)
 
     def observe(self, sim):
         P = sim.P
@@ -131,7 +131,7 @@ class DropletRest:
         self.R = None
 
     def times(self):
-        return _interval_times(self.scene)
+        return output_times(self.scene)
 
     def observe(self, sim):
         P = sim.P
@@ -266,7 +266,7 @@ class TaylorGreen:
         self.rows = []
 
     def times(self):
-        return _interval_times(self.scene)
+        return output_times(self.scene)
 
     def observe(self, sim):
         P = sim.P
@@ -300,10 +300,3 @@ def _fluid_about_centre(P):
     m = P.mass[f]
     x = P.pos[:, f]
     return f, m, x, (x * m).sum(axis=1, keepdims=True) / m.sum()
-
-
-def _interval_times(scene):
-    """The run's output times (sph.run.output_times: every output.interval, and t_end, where a run ends
-    between two), so the analyses' series end at the run's last state."""
-    return output_times(scene)
-

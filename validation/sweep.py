@@ -21,6 +21,8 @@ import numpy as np
 import pandas as pd
 
 from . import gates as gates_mod
+from reports.fmt import fmt_time
+
 from .jobs import CASES_DIR, FULL, QUICK, execute, plan_jobs
 from .metrics import observed_order, rms
 from .runner import REPO
@@ -148,11 +150,6 @@ def append_rows(rows, table=TABLE):
     return len(new)
 
 
-def _duration(s):
-    """Seconds as "12 s" below two minutes, else "3.4 min" (a one-case sweep said "about 0.0 min")."""
-    return f"{s:.0f} s" if s < 120 else f"{s / 60:.1f} min"
-
-
 def main_validate(argv=None):
     ap = argparse.ArgumentParser(prog="sph validate", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true",
@@ -195,7 +192,7 @@ def main_validate(argv=None):
 
     todo = sum(1 for k in modules if not scheme.is_compiled(k))
     print(f"sph validate: {len(jobs)} runs ({'quick' if args.quick else 'full'}), expected about "
-          f"{_duration(est + todo * COMPILE_S)} on {where}, of which {_duration(todo * COMPILE_S)} compiling "
+          f"{fmt_time(est + todo * COMPILE_S)} on {where}, of which {fmt_time(todo * COMPILE_S)} compiling "
           f"{todo} of the {len(modules)} step modules (then the report)", file=sys.stderr)
     t0 = time.perf_counter()
     maps = None if args.no_stability else Path(args.table).parent / "stability"
