@@ -166,3 +166,28 @@ def test_every_surface_tension_model_pulls_a_disc_inwards(model):
     a = sim.acc[:, P.fl > 0][:, outer]
     radial = (a[0] * pos[0, outer] + a[1] * pos[1, outer]) / r[outer]
     assert np.all(radial < 0.0), (model, radial.min(), radial.max())
+
+
+def test_droplet_rest_radius_is_the_drops_size_not_its_compressed_volume():
+    """validation.cases.DropletRest takes R from the fluid's mass at rest density (sum m / rho0 = pi R^2), so a
+    drop that starts at its Laplace pressure under a low c0 (a 1 mm drop at c0 = 1: 6 % denser than rho0)
+    is measured against sigma / R of its own radius; R from sum m / rho made it 3 % smaller (a new user's
+    1 mm drop, session 24)."""
+    from validation.cases import DropletRest
+
+    R, sigma = 1e-3, 0.072
+    d = {"case": {"name": "drop_1mm", "dim": 2, "length_scale": R},
+         "geometry": {"domain_min": [-2e-3, -2e-3], "domain_max": [2e-3, 2e-3],
+                      "fluid": [{"kind": "ellipse", "center": [0.0, 0.0], "semi_axes": [R, R],
+                                 "packing": "rings", "pressure": sigma / R}]},
+         "physics": {"eos": "tait", "c0": 1.0},
+         "fluid": {"sigma": sigma},
+         "numerics": {"resolution": 12.0, "t_end": 1.0}}
+    scene = scene_from_dict(d)
+    sim = Simulation(scene)
+    f = sim.P.fl > 0
+    assert sim.P.rho[f].min() > 1.05 * scene["fluid"]["rho0"]  # the case: compressed by its own Laplace pressure
+    an = DropletRest(scene)
+    an.observe(sim)
+    assert an.R == pytest.approx(R, rel=0.01)
+    assert np.sqrt((sim.P.mass[f] / sim.P.rho[f]).sum() / np.pi) < 0.975 * R  # what the old rule took

@@ -32,6 +32,9 @@ A scene names its analysis (`[validation] analysis`); `analysis_for(scene)` retu
   and the pressure impulse over the window after it (validation.metrics.impact_metrics), beside the same
   quantities of the experiment; `impact_series` also turns interFoam's probe record into this table.
 """
+import math
+import sys
+
 import numpy as np
 import pandas as pd
 
@@ -119,7 +122,11 @@ class Droplet:
 
 class DropletRest:
     """A drop that should stay (or become) a circle at rest: the inside pressure against Laplace's
-    sigma/R (R from the fluid area, pi R^2), the spurious speeds, and the non-circular part of the shape,
+    sigma/R (R from the fluid's mass at rest density, pi R^2 = sum m / rho0: the drop's size, which its
+    curvature and so its Laplace pressure follow (a block's particles weigh rho0 times their area; rings
+    packing sets them so); not sum m / rho, which a drop that starts at its Laplace pressure under a low c0
+    makes smaller by its compression: 6 % in density for a 1 mm drop at c0 = 1, p_ref then 3 % high), the
+    spurious speeds, and the non-circular part of the shape,
     m4 = <r^4 cos 4 theta> / <r^2>^2 about the centre of mass (0 for a disc, -0.6 for a square: a square
     relaxing to a circle takes it to 0). 2D only."""
 
@@ -139,7 +146,7 @@ class DropletRest:
         d = x - c
         r2 = (d**2).sum(axis=0)
         if self.R is None:
-            self.R = float(np.sqrt((m / P.rho[f]).sum() / np.pi))
+            self.R = float(np.sqrt(m.sum() / self.scene["fluid"]["rho0"] / np.pi))
         inner = r2 < (0.5 * self.R) ** 2
         cos4 = (d[0] ** 4 - 6 * d[0] ** 2 * d[1] ** 2 + d[1] ** 4)  # r^4 cos 4 theta
         speed = np.sqrt((P.vel[:, f] ** 2).sum(axis=0))
@@ -187,9 +194,26 @@ class Poiseuille:
     def reference(self, y, t):
         return analytic.poiseuille_u(y, t, self.F, self.nu, self.L)
 
+    def scale(self):
+        return analytic.poiseuille_umax(self.F, self.nu, self.L)
+
     def finish(self):
         prof = pd.concat(self.frames, ignore_index=True)
-        return {"profiles.csv": prof}, metrics.poiseuille_metrics(prof, self.F, self.nu, self.L)
+        m = (metrics.poiseuille_metrics(prof, self.F, self.nu, self.L) if type(self) is Poiseuille else
+             metrics.couette_metrics(prof, self.u0, L=self.L))
+        self.note_unsteady(prof)
+        return {"profiles.csv": prof}, m
+
+    def note_unsteady(self, prof):
+        """Say so when the run ended before the flow was steady (its "_steady" metrics are then null,
+        metrics.profile_metrics), with the time it needs: the slowest mode decays as exp(-pi^2 nu t / L^2)."""
+        left = metrics.start_up_left(prof, lambda y: self.reference(y, math.inf), self.scale())
+        if left > metrics.STEADY_TOL:
+            t_end = float(prof["t"].max())
+            t_need = t_end + self.L**2 / (math.pi**2 * self.nu) * math.log(left / metrics.STEADY_TOL)
+            print(f"{self.scene.name}: not steady at t_end = {t_end:g} s: the analytic start-up is still "
+                  f"{left:.2g} of the velocity scale from its steady profile (within {metrics.STEADY_TOL:g} from "
+                  f"t = {t_need:.3g} s, numerics.t_end); m_l2_steady and m_linf_steady are null", file=sys.stderr)
 
 
 class Couette(Poiseuille):
@@ -206,9 +230,8 @@ class Couette(Poiseuille):
     def reference(self, y, t):
         return analytic.couette_u(y, t, self.u0, self.nu, self.L)
 
-    def finish(self):
-        prof = pd.concat(self.frames, ignore_index=True)
-        return {"profiles.csv": prof}, metrics.couette_metrics(prof, abs(self.u0))
+    def scale(self):
+        return abs(self.u0)
 
 
 def mode_amplitude(d, m, n, R):

@@ -22,6 +22,9 @@ from . import analytic
 from .references import lobovsky_pressure, martin_moyce_front, martin_moyce_height
 
 PROBE_TIMES = (0.0225, 0.045, 0.1125, 0.225)  # s, Morris et al. 1997's profile times
+# the channels' "_steady" metrics need the analytic start-up at t_end within this fraction of the velocity scale
+# of its steady profile (profile_metrics); cases/poiseuille_2d.toml and couette_2d.toml end at 5e-5 of it
+STEADY_TOL = 1e-3
 FRONT_T_MAX = 3.0
 SHIFT_MAX = 0.3
 # a record must reach the last reference point that a metric compares, with at least this many samples up to it:
@@ -272,18 +275,33 @@ def probe_key(t):
 
 
 def poiseuille_metrics(profiles, F, nu, L, probe_times=PROBE_TIMES):
-    """L2/Linf relative to u_max at the probe times and at the last time of a (t, y, u, u_ref) table."""
-    return profile_metrics(profiles, analytic.poiseuille_umax(F, nu, L), probe_times)
+    """L2/Linf relative to u_max at the probe times and at the last time of a (t, y, u, u_ref) table; the
+    last time's only where the flow is steady by then (profile_metrics)."""
+    return profile_metrics(profiles, analytic.poiseuille_umax(F, nu, L), probe_times,
+                           steady_u=lambda y: analytic.poiseuille_u(y, math.inf, F, nu, L))
 
 
-def couette_metrics(profiles, u0, probe_times=PROBE_TIMES):
-    """L2/Linf relative to the wall speed u0 at the probe times and at the last time (steady)."""
-    return profile_metrics(profiles, u0, probe_times)
+def couette_metrics(profiles, u0, probe_times=PROBE_TIMES, L=None):
+    """L2/Linf relative to the wall speed u0 at the probe times and at the last time (steady: with the gap
+    L given, only where the start-up has reached the steady line u0 y / L by then, profile_metrics)."""
+    steady_u = None if L is None else (lambda y: u0 * np.asarray(y, float) / L)
+    return profile_metrics(profiles, abs(u0), probe_times, steady_u=steady_u)
 
 
-def profile_metrics(profiles, umax, probe_times=PROBE_TIMES):
+def start_up_left(profiles, steady_u, scale):
+    """max |u_ref(y, t_end) - u_steady(y)| / scale over the last time's rows of a (t, y, u, u_ref) table: how
+    far the analytic start-up still is from its steady profile when the run ends."""
+    p = profiles[profiles["t"] == profiles["t"].max()]
+    return float(np.max(np.abs(p["u_ref"].to_numpy(float) - steady_u(p["y"].to_numpy(float))))) / scale
+
+
+def profile_metrics(profiles, umax, probe_times=PROBE_TIMES, steady_u=None):
     """m_l2_/m_linf_ at the last time (_steady) and at each probe time (_t<time>) of a (t, y, u, u_ref)
-    table, relative to the velocity scale umax."""
+    table, relative to the velocity scale umax. With steady_u (y -> the steady profile), "_steady" is NaN
+    where the start-up reference at the last time is more than STEADY_TOL umax from it (start_up_left): the
+    run ended before the flow was steady, and its last profile measures the start-up, not the steady state
+    (a new user's 2 mm channel run to 0.1 s, 0.3 u_max short of steady, reported 0.3 % "steady", session 24).
+    The probe times are Morris et al.'s, in seconds whatever the channel: NaN past t_end."""
     times = np.unique(profiles["t"].to_numpy())
 
     def errs(t):
@@ -292,6 +310,8 @@ def profile_metrics(profiles, umax, probe_times=PROBE_TIMES):
 
     out = {}
     out["m_l2_steady"], out["m_linf_steady"] = errs(times[-1])
+    if steady_u is not None and start_up_left(profiles, steady_u, umax) > STEADY_TOL:
+        out["m_l2_steady"] = out["m_linf_steady"] = float("nan")
     for tp in probe_times:
         j = np.nonzero(np.abs(times - tp) <= 1e-9 + 1e-6 * tp)[0]
         l2, linf = errs(times[j[0]]) if len(j) else (float("nan"), float("nan"))

@@ -253,7 +253,7 @@ def couette_results(case_dir, plan, u0):
         u = f["U"][:, 0].reshape(grid.shape, order="F")[i, :, 0]
         frames.append(pd.DataFrame({"t": t, "y": y, "u": u, "u_ref": couette_u(y, t, u0, plan["nu"], plan["L"])}))
     prof = pd.concat(frames, ignore_index=True)
-    return prof, couette_metrics(prof, abs(u0))
+    return prof, couette_metrics(prof, u0, L=plan["L"])
 
 
 def taylor_green_results(case_dir, plan, k):
