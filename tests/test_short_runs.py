@@ -27,6 +27,17 @@ def test_fits_of_too_short_records_are_nan():
     assert math.isnan(m["m_period_rel_err"])
 
 
+def test_output_times_are_the_decimals_of_the_interval():
+    """k x interval to 15 digits: 3 x 0.05 is 0.15, and 12 x 0.05 is t_end = 0.6 (a new user's diagnostics.csv said
+    0.15000000000000002 and 0.6000000000000001, so df[df.t == 0.15] found no row)."""
+    from sph.run import output_times
+
+    scene = load_scene(CASES / "dam_break_2d.toml", {"numerics.t_end": 0.6, "output.interval": 0.05})
+    assert output_times(scene) == [k / 100 for k in range(0, 65, 5)]
+    scene = load_scene(CASES / "dam_break_2d.toml", {"numerics.t_end": 0.2, "output.interval": 0.03})
+    assert output_times(scene) == [0.0, 0.03, 0.06, 0.09, 0.12, 0.15, 0.18, 0.2]
+
+
 def test_cavity_output_times_end_on_a_short_t_end():
     scene = load_scene(CASES / "cavity_2d.toml", {"numerics.t_end": 0.01})
     assert Cavity(scene).times() == [0.0, 0.01]

@@ -178,6 +178,7 @@ def test_free_fall_is_exact_across_output_landings(integrator):
         on_output=lambda q: seen.append((q.t, float(q.P.vel[1, 0]), float(q.P.pos[1, 0]), q.dt_limit)))
     assert len(seen) == 6 and sim.steps > 30
     assert sum(lim == "output" for *_, lim in seen) >= 4  # the landings happened
+    assert [t for t, *_ in seen] == [0.0, 0.0131, 0.0797, 0.1513, 0.2271, 0.3]  # on them to the bit (sph.integrate.run)
     for t, v, y, _ in seen:
         assert abs(v + 9.81 * t) <= 1e-12 * 9.81 * 0.3
         assert abs(y - (y0 - 0.5 * 9.81 * t * t)) <= 1e-12
