@@ -164,6 +164,21 @@ def moving_wall_viscosity_note(scene):
             "moving wall (cases/README: wall_velocity)")
 
 
+def still_water_note(scene):
+    """A line for water that starts at rest under gravity around obstacles at h_over_dx < 2: there the kernel
+    sums' error drives a circulation (a new user's 2 m tank with a box on its floor at h = 1.3 dx: 0.15 m/s by
+    t = 3 s, back within a second of 3 s of damping; 0.002 m/s at h = 2 dx; cases/README.md). Else ""."""
+    g = scene.vector("physics", "gravity")
+    h = scene["numerics"]["h_over_dx"]
+    blocks = scene["geometry"]["fluid"]
+    at_rest = blocks and all(not any(b.get("velocity", [])) for b in blocks) and scene["initial"]["field"] != "taylor_green"
+    if not scene["geometry"]["obstacles"] or not any(c != 0.0 for c in g) or h >= 2.0 or not at_rest:
+        return ""
+    return (f"{scene.name}: note: water at rest around obstacles at numerics.h_over_dx = {h:g}: if it is to stay at rest, "
+            "expect a spurious circulation (a 2 m tank with a box on its floor: 0.15 m/s at h = 1.3 dx, 0.002 m/s "
+            "at 2.0); h_over_dx = 2.0 holds it (cases/README.md, the tank at rest)")
+
+
 def wall_suction_hint(scene, sim, info):
     """A line for a run stopped by a fluid particle through a wall while its own pressure was below p_b: in
     tension (a thin sheet running up a wall) it is drawn into the wall's layers by its pairs with them
@@ -247,8 +262,8 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     for face, off in wall_offsets(scene):  # a domain that is not a whole number of dx long (sph.state.wall_offsets)
         print(f"{scene.name}: note: the wall {face}'s first particle layer sits {off:.2f} dx behind its face, not "
               f"0.5 (the domain is not a whole number of dx = {scene.dx:.4g} m long on that axis)", file=sys.stderr)
-    for note in ((summation_start_note(scene), unused_settings_note(scene), moving_wall_viscosity_note(scene))
-                 if resume is None else ()):
+    for note in ((summation_start_note(scene), unused_settings_note(scene), moving_wall_viscosity_note(scene),
+                  still_water_note(scene)) if resume is None else ()):
         if note:
             print(note, file=sys.stderr)
     if progress and resume is None and scene["numerics"]["device"] == "cpu" and not is_compiled(sim.mod.__name__):

@@ -382,3 +382,20 @@ def test_artificial_viscosity_beside_a_moving_wall_is_said():
     assert "artificial_viscosity = 0.02 beside the moving wall face y+" in note
     d["physics"]["artificial_viscosity"] = 0.0
     assert moving_wall_viscosity_note(scene_from_dict(d, name="folder_tank")) == ""
+
+
+def test_still_water_around_an_obstacle_is_said():
+    """Water at rest under gravity around an obstacle at h < 2 dx gets a note (the spurious circulation of
+    cases/README.md's tank at rest); at h = 2 dx, without the obstacle, or with the block moving, none."""
+    from sph.run import still_water_note
+
+    d = json.loads(json.dumps(TANK))
+    assert still_water_note(scene_from_dict(d, name="folder_tank")) == ""
+    d["geometry"]["obstacles"] = [{"kind": "box", "min": [0.08, 0.0], "max": [0.12, 0.04]}]
+    note = still_water_note(scene_from_dict(d, name="folder_tank"))
+    assert "water at rest around obstacles at numerics.h_over_dx = 1.3" in note and "h_over_dx = 2.0 holds it" in note
+    d["numerics"]["h_over_dx"] = 2.0
+    assert still_water_note(scene_from_dict(d, name="folder_tank")) == ""
+    d["numerics"]["h_over_dx"] = 1.3
+    d["geometry"]["fluid"][0]["velocity"] = [0.5, 0.0]
+    assert still_water_note(scene_from_dict(d, name="folder_tank")) == ""
