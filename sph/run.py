@@ -3,7 +3,8 @@
 Writes into out_dir: `particles/particles_NNNN.vtp` + `particles.pvd` (every output interval),
 `surface/surface_NNNN.vtp` + `surface.pvd` when `output.surface` is set, `diagnostics.csv` (t, dt and
 its limit (at an output time "output": the step landed there), the step the state calls for and its limit
-(dt_next, dt_next_limit), kinetic energy, momentum, mass, max |rho/rho0 - 1|, max speed, counts) and `summary.json`
+(dt_next, dt_next_limit), kinetic energy, momentum, mass, max |rho/rho0 - 1|, max speed, counts; rewritten at an
+output every TABLES_EVERY_S while the run goes, and at its end) and `summary.json`
 (case, dim, counts, steps, wall time, compile time, status "ok" | "unstable" | "interrupted", the reason, the
 scene). A run stopped by Ctrl-C writes what it has, with status "interrupted", and raises KeyboardInterrupt again.
 A fresh run into the folder of an earlier one first removes that run's files (`clear_previous_run`).
@@ -217,6 +218,10 @@ def merge_times(a, b, tol):
     return out
 
 
+# a run rewrites diagnostics.csv and probes.csv at an output at most this often (s of wall time), and at its end: a
+# long run's tables can be read (plotted) while it runs, and one killed outright keeps them up to then
+TABLES_EVERY_S = 10.0
+
 # what a run writes into its folder (the analyses of validation/ add their tables, e.g. series.csv, fit.json)
 RUN_FILES = ("particles.pvd", "surface.pvd", "diagnostics.csv", "probes.csv", "summary.json", "last_good.vtp",
              checkpoint.NAME)
@@ -334,6 +339,8 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
             else:
                 ckpt.write(s)
 
+    tables_at = [time.perf_counter()]
+
     def on_output(s):
         probes.maybe_sample(s)
         last_good["P"] = s.P.copy()
@@ -344,6 +351,11 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
         if not any(abs(s.t - t) <= tol for t in particle_times):
             return
         diag.append(s.diagnostics_row())
+        if time.perf_counter() - tables_at[0] >= TABLES_EVERY_S:  # the tables so far, for a run still going
+            io.write_csv(out / "diagnostics.csv", pd.DataFrame(diag))
+            if probes:
+                io.write_csv(out / "probes.csv", probes.frame())
+            tables_at[0] = time.perf_counter()
         k = len(diag) - 1
         if k % files_every != 0 and abs(s.t - t_end) > tol:  # output.files_every (and the last)
             return

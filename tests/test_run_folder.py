@@ -399,3 +399,22 @@ def test_still_water_around_an_obstacle_is_said():
     d["numerics"]["h_over_dx"] = 1.3
     d["geometry"]["fluid"][0]["velocity"] = [0.5, 0.0]
     assert still_water_note(scene_from_dict(d, name="folder_tank")) == ""
+
+
+def test_a_running_run_keeps_its_tables_up_to_date(tmp_path, monkeypatch):
+    """diagnostics.csv is rewritten at an output every TABLES_EVERY_S of wall time while the run goes (0 here: at
+    each one), so a long run's table can be read while it runs and one killed outright keeps it (a helper's read
+    of the code: they were written at the end only); the end's table is the whole one."""
+    import sph.run
+
+    monkeypatch.setattr(sph.run, "TABLES_EVERY_S", 0.0)
+    seen = []
+
+    def look(sim):
+        f = tmp_path / "diagnostics.csv"
+        seen.append(len(pd.read_csv(f)) if f.exists() else 0)
+
+    summary, _ = run_scene(_scene(interval=0.002, surface=False), tmp_path, progress=False, on_step=look)
+    assert summary["status"] == "ok"
+    rows = len(pd.read_csv(tmp_path / "diagnostics.csv"))
+    assert rows == 6 and 0 < max(seen) < rows and seen == sorted(seen)
