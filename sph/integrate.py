@@ -182,18 +182,23 @@ class Simulation:
         self.integrator(self, dt, timings)
 
     def diagnostics_row(self):
-        """One row of diagnostics.csv: dt and dt_limit are the last step's (at an output time its limit is
-        "output": it was shortened to land there); dt_next and dt_next_limit the step the state calls for
-        (sph.timestep.time_step of its umax, amax), the limit that governs the run there."""
-        s = self.stats
-        dt_next, limit_next = time_step(self.scene, s["umax"], s["amax"])
-        row = dict(t=self.t, step=self.steps, dt=self.dt or 0.0, dt_limit=self.dt_limit, dt_next=dt_next,
-                   dt_next_limit=limit_next, ekin=s["ekin"],
-                   mass=s["mass"], density_error=s["density_error"], umax=s["umax"], amax=s["amax"],
-                   n_fluid=self.P.n_fluid, n_wall=self.P.n - self.P.n_fluid)
-        for k in range(self.dim):
-            row["momentum_" + "xyz"[k]] = s["momentum"][k]
-        return row
+        return diagnostics_row(self, self.P.n, self.P.n_fluid)
+
+
+def diagnostics_row(sim, n, n_fluid):
+    """One row of diagnostics.csv of a Simulation or a CudaSimulation with n particles, n_fluid of them fluid:
+    dt and dt_limit are the last step's (at an output time its limit is "output": it was shortened to land
+    there); dt_next and dt_next_limit the step the state calls for (sph.timestep.time_step of its umax,
+    amax), the limit that governs the run there."""
+    s = sim.stats
+    dt_next, limit_next = time_step(sim.scene, s["umax"], s["amax"])
+    row = dict(t=sim.t, step=sim.steps, dt=sim.dt or 0.0, dt_limit=sim.dt_limit, dt_next=dt_next,
+               dt_next_limit=limit_next, ekin=s["ekin"],
+               mass=s["mass"], density_error=s["density_error"], umax=s["umax"], amax=s["amax"],
+               n_fluid=n_fluid, n_wall=n - n_fluid)
+    for k in range(sim.dim):
+        row["momentum_" + "xyz"[k]] = s["momentum"][k]
+    return row
 
 
 def run(sim, t_end=None, output_times=(), on_output=None, progress=None, on_step=None, next_stop=None,

@@ -136,6 +136,11 @@ def test_simulator_run_scene_outputs_and_resume(tmp_path):
     for f in ("summary.json", "diagnostics.csv", "particles.pvd", "checkpoint.npz"):
         assert (ref / f).is_file(), f
     assert len(list((ref / "particles").glob("*.vtp"))) == 4  # t = 0 and 3 intervals
+    import pandas as pd
+
+    cols = list(pd.read_csv(ref / "diagnostics.csv").columns)  # the CPU path's (dt_next were missing on the device)
+    assert cols == ["t", "step", "dt", "dt_limit", "dt_next", "dt_next_limit", "ekin", "mass", "density_error", "umax",
+                    "amax", "n_fluid", "n_wall", "momentum_x", "momentum_y"], cols
 
 
 def _have_toolkit():

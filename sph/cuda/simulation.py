@@ -337,11 +337,7 @@ class CudaSimulation:
         self._end_step(dt)
 
     def diagnostics_row(self):
-        s = self.stats
-        n = self._P.n
-        row = dict(t=self.t, step=self.steps, dt=self.dt or 0.0, dt_limit=self.dt_limit, ekin=s["ekin"],
-                   mass=s["mass"], density_error=s["density_error"], umax=s["umax"], amax=s["amax"],
-                   n_fluid=self._n_fluid, n_wall=n - self._n_fluid)
-        for k in range(self.dim):
-            row["momentum_" + "xyz"[k]] = s["momentum"][k]
-        return row
+        """The CPU path's row (sph.integrate.diagnostics_row: its dt_next and dt_next_limit too)."""
+        from ..integrate import diagnostics_row
+
+        return diagnostics_row(self, self._P.n, self._n_fluid)
