@@ -88,7 +88,8 @@ class Simulation:
         self.integrator = INTEGRATORS[scene["numerics"]["integrator"]]
         self.rho0 = scene["fluid"]["rho0"]
         self.stats = None
-        self.compile_time = 0.0
+        self.compile_time = 0.0  # the first evaluation's and the time loop's first call's (sph.integrate.run)
+        self.loop_loaded = False
         self._stepper = None
 
     @property
@@ -233,6 +234,9 @@ def run(sim, t_end=None, output_times=(), on_output=None, progress=None, on_step
             limit, t_sample = next_stop(sim) if next_stop is not None else (max_steps, math.inf)
             s0, w0 = sim.steps, time.perf_counter()
             sim.stepper.advance(1 if per_step else chunk, min(limit, max_steps), t_out, t_tol, t_sample)
+            if not sim.loop_loaded:  # the first call compiles (or loads) the time loop: one step, the rest compile
+                sim.compile_time += time.perf_counter() - w0
+                sim.loop_loaded = True
             if trial is not None:
                 trial.after_chunk(sim.steps - s0, time.perf_counter() - w0)
             if on_step is not None:

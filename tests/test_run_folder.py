@@ -418,3 +418,28 @@ def test_a_running_run_keeps_its_tables_up_to_date(tmp_path, monkeypatch):
     assert summary["status"] == "ok"
     rows = len(pd.read_csv(tmp_path / "diagnostics.csv"))
     assert rows == 6 and 0 < max(seen) < rows and seen == sorted(seen)
+
+
+def test_compile_time_counts_the_time_loops_first_call(tmp_path, monkeypatch):
+    """compile_time_s holds the first call of the compiled time loop (its compile or cache load) beside the first
+    evaluation's: a new user's first run said 41.6 s of compile in 64.3 s where the step's compile took 6-22 s
+    more, so particle_steps_per_s was 17-65x too low."""
+    import time as _time
+
+    from sph.integrate import Simulation
+
+    sim = Simulation(_scene(interval=0.005, surface=False))
+    advance = sim.stepper.advance
+    calls = []
+
+    def slow_first(*a, **k):  # stands in for a first call that compiles
+        if not calls:
+            _time.sleep(0.3)
+        calls.append(1)
+        return advance(*a, **k)
+
+    monkeypatch.setattr(sim.stepper, "advance", slow_first)
+    summary, _ = run_scene(sim.scene, tmp_path, progress=False, sim=sim)
+    assert len(calls) > 1 and summary["compile_time_s"] >= 0.3
+    assert summary["particle_steps_per_s"] == pytest.approx(
+        summary["n_fluid"] * summary["steps"] / (summary["wall_time_s"] - summary["compile_time_s"]))

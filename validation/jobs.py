@@ -131,6 +131,28 @@ def plan_jobs(plan, cases=None, with_foam=True):
     return jobs
 
 
+def planned(case):
+    """Whether a plan (QUICK or FULL) names the case."""
+    return any(case in p.sph_res or case in p.foam_res for p in (QUICK, FULL))
+
+
+def unplanned_jobs(case, quick):
+    """The SPH runs of a case that no plan names (a user's own cases/<case>.toml): at the scene's own
+    numerics.resolution and every resolution its SPH gates name (in a quick sweep those of its gates that are not
+    slow), so that each gate has its run; no OpenFOAM reference (validation/openfoam's recipes are the shipped
+    cases'). A new user's case was accepted by `--cases` and then run at none (session 24)."""
+    from sph.scene import load_scene
+
+    from .gates import load_gates
+
+    scene = load_scene(CASES_DIR / f"{case}.toml")
+    rs = {float(scene["numerics"]["resolution"])}
+    for g in load_gates(scene):
+        if g["solver"] == "sph" and not (quick and g["slow"]):
+            rs.update(float(r) for r in g.get("resolutions", [g["resolution"]] if "resolution" in g else []))
+    return [Job(case, "sph", r, est_s=_estimate(case, "sph", r)) for r in sorted(rs)]
+
+
 def foam_solver(case):
     """The OpenFOAM solver of a case's reference runs: icoFoam for the single-phase wall-driven and periodic
     flows (validation/openfoam/icofoam.py: cavity, Couette, Taylor-Green), interFoam for the rest."""

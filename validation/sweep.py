@@ -23,7 +23,7 @@ import pandas as pd
 from . import gates as gates_mod
 from reports.fmt import fmt_time
 
-from .jobs import CASES_DIR, FULL, QUICK, execute, plan_jobs
+from .jobs import CASES_DIR, FULL, QUICK, execute, plan_jobs, planned, unplanned_jobs
 from .metrics import observed_order, rms
 from .runner import REPO
 
@@ -118,10 +118,10 @@ def apply_sweep_metrics(rows, extra):
         gl = gates_mod.load_gates(scene)
         metrics = {k: v for k, v in row.items() if k.startswith("m_") and isinstance(v, float)}
         res = gates_mod.evaluate(gl, metrics, row["resolution"]) if row["settings"] == "{}" else []
-        for g in gl:  # order gates: evaluated on the finest run of the sweep
+        for g in gl:  # order gates: evaluated on the finest run they name, over the resolutions they name
             if g["metric"].startswith("order:") and row["settings"] == "{}" and \
                     math.isclose(row["resolution"], max(g.get("resolutions", [row["resolution"]]))):
-                v = extra.get((row["case"], "sph", g["metric"]))
+                v = named_order(rows, row["case"], g["metric"].removeprefix("order:"), g["resolutions"])
                 ok = None if v is None or not math.isfinite(v) else bool(gates_mod.OPS[g["op"]](v, g["threshold"]))
                 res.append({"metric": g["metric"], "op": g["op"], "threshold": g["threshold"], "value": v,
                             "passed": ok, "resolution": row["resolution"], "reason": g["reason"],
@@ -131,23 +131,40 @@ def apply_sweep_metrics(rows, extra):
     return rows
 
 
+def named_order(rows, case, metric, resolutions):
+    """The observed order of |metric| over exactly the resolutions an order gate names (the case's ok SPH runs
+    at the base settings), or None when one of them has no finite value: a gate naming 10 and 20 was fitted over
+    10, 20 and 40 (a new user's, session 24)."""
+    at = {float(r["resolution"]): r.get(metric) for r in rows
+          if r["case"] == case and r["solver"] == "sph" and r["settings"] == "{}" and r["status"] == "ok"}
+    vals = [at.get(float(res)) for res in resolutions]
+    if any(not isinstance(v, float) or not math.isfinite(v) for v in vals):
+        return None
+    return observed_order(resolutions, np.abs(vals))
+
+
 def append_rows(rows, table=TABLE):
-    """Append rows whose run_key is not in the table yet; old rows stay (history across commits)."""
+    """Append rows whose run is not in the table yet; old rows stay (history across commits). A row of a run
+    already there (same run_key and timestamp: read from the run's cache) replaces it: its gates and sweep
+    metrics are this sweep's (a gates file edited since was shown with its old verdict, session 24)."""
     table = Path(table)
     table.parent.mkdir(parents=True, exist_ok=True)
-    new = pd.DataFrame(rows).drop_duplicates(["run_key", "timestamp"])
+    if not rows:  # nothing ran: an empty table would break the next sweep's and the report's reads
+        return 0
+    new = pd.DataFrame(rows).drop_duplicates(["run_key", "timestamp"], keep="last")
+    n_new = len(new)
     if table.exists():
         old = pd.read_parquet(table)
-        # the same run (same key, same timestamp) is never stored twice
-        seen = set(zip(old["run_key"], old["timestamp"]))
-        new = new[[(k, t) not in seen for k, t in zip(new["run_key"], new["timestamp"])]]
-        df = pd.concat([old, new], ignore_index=True)
+        fresh = set(zip(new["run_key"], new["timestamp"]))
+        again = [(k, t) in fresh for k, t in zip(old["run_key"], old["timestamp"])]
+        n_new -= sum(again)
+        df = pd.concat([old[[not a for a in again]], new], ignore_index=True)
     else:
         df = new
     tmp = table.with_suffix(".tmp.parquet")
     df.to_parquet(tmp, index=False)
     os.replace(tmp, table)
-    return len(new)
+    return n_new
 
 
 def main_validate(argv=None):
@@ -175,6 +192,15 @@ def main_validate(argv=None):
     if args.jobs < 1:
         print("sph validate: error: --jobs must be >= 1", file=sys.stderr)
         return 2
+    names = sorted(args.cases) if args.cases else sorted(known)
+    from sph.scene import load_scene
+
+    for c in names:  # every scene and gates file of the sweep checked before anything runs
+        try:
+            gates_mod.load_gates(load_scene(CASES_DIR / f"{c}.toml"))
+        except ValueError as e:  # sph.scene.SceneError, validation.gates.GateFileError
+            print(f"sph validate: error: {e}", file=sys.stderr)
+            return 2
     with_foam = not args.no_foam
     if with_foam:
         from .openfoam import available
@@ -184,7 +210,19 @@ def main_validate(argv=None):
             print(f"sph validate: interFoam runs SKIPPED: {why}", file=sys.stderr)
             with_foam = False
     jobs = plan_jobs(QUICK if args.quick else FULL, args.cases, with_foam)
-    est = (sum(j.est_s for j in jobs) + (0 if args.no_stability else MAPS_EST_S[args.quick])) / \
+    for c in names:
+        if not planned(c):
+            extra = unplanned_jobs(c, args.quick)
+            print(f"sph validate: {c} is in no plan of validation/jobs.py: its SPH runs at resolution "
+                  f"{', '.join(f'{j.resolution:g}' for j in extra)} (its scene's and its gates'), no OpenFOAM "
+                  "reference", file=sys.stderr)
+            jobs += extra
+    if not jobs:
+        print(f"sph validate: error: nothing to run for {', '.join(names)}", file=sys.stderr)
+        return 2
+    if args.cases and not args.no_stability:
+        print("sph validate: stability maps not run with --cases (a sweep of every case runs them)", file=sys.stderr)
+    est = (sum(j.est_s for j in jobs) + (0 if args.no_stability or args.cases else MAPS_EST_S[args.quick])) / \
         (1 if args.scheduler else args.jobs)
     where = "one worker (divide by the workers)" if args.scheduler else f"{args.jobs} process(es)"
     modules = {k for k in compile_groups(jobs).values() if k is not None}
@@ -195,7 +233,7 @@ def main_validate(argv=None):
           f"{fmt_time(est + todo * COMPILE_S)} on {where}, of which {fmt_time(todo * COMPILE_S)} compiling "
           f"{todo} of the {len(modules)} step modules (then the report)", file=sys.stderr)
     t0 = time.perf_counter()
-    maps = None if args.no_stability else Path(args.table).parent / "stability"
+    maps = None if args.no_stability or args.cases else Path(args.table).parent / "stability"
     tail = None
     if args.scheduler:
         from .distributed import run_on_cluster
@@ -210,7 +248,7 @@ def main_validate(argv=None):
     n_new = append_rows(rows, args.table)
     print(f"sph validate: {len(rows)} runs in {time.perf_counter() - t0:.0f} s, {n_new} new rows in {args.table}",
           file=sys.stderr)
-    failed = summarise(rows)
+    failed = summarise(rows, quick=args.quick, with_foam=with_foam)
     if tail is not None and tail.error is not None:
         print(f"sph validate: stability maps FAILED: {tail.error!r}", file=sys.stderr)
         failed.append("stability maps")
@@ -376,9 +414,41 @@ def _progress(done, total, job, row, t0, work, w):
           f"ETA {eta:.0f} s", file=sys.stderr)
 
 
-def summarise(rows):
-    """Print every gate that failed, then the known failures (validation.gates); returns the failures
-    (known failures are not among them)."""
+def unevaluated(rows, quick=False, with_foam=True):
+    """(failures, skipped): lines for the gates of this sweep's cases that no run of it evaluated: a gate at a
+    resolution the sweep did not run is a failure (a new user's gate at 40 was dropped without a word, the sweep
+    saying "gates all pass"); a slow gate in a quick sweep is expected (make validate runs it), and an OpenFOAM
+    gate without OpenFOAM runs is skipped, said, never passed."""
+    from sph.scene import load_scene
+
+    failed, skipped = [], []
+    ran = {}
+    for r in rows:
+        if r.get("settings", "{}") == "{}":
+            ran.setdefault((r["case"], r["solver"]), set()).add(float(r["resolution"]))
+    for case in sorted({r["case"] for r in rows}):
+        if not (CASES_DIR / f"{case}.toml").exists():
+            continue
+        for g in gates_mod.load_gates(load_scene(CASES_DIR / f"{case}.toml")):
+            if quick and g["slow"]:
+                continue
+            need = [float(x) for x in g.get("resolutions", [g["resolution"]] if "resolution" in g else [])]
+            have = ran.get((case, g["solver"]), set())
+            where = f"{g['solver']} {case}: {g['metric']}" + (f" at resolution {need[-1]:g}" if len(need) == 1 else "")
+            if g["solver"] != "sph" and not with_foam:
+                skipped.append(f"{where}: SKIPPED, no OpenFOAM runs in this sweep")
+            elif (need and not set(need) <= have) or not have:
+                missing = sorted(set(need) - have) if need else []
+                failed.append(f"{where}: NOT EVALUATED: this sweep ran no {g['solver']} run at resolution "
+                              f"{', '.join(f'{x:g}' for x in missing) or 'any'} (it ran "
+                              f"{', '.join(f'{x:g}' for x in sorted(have)) or 'none'}; validation/jobs.py's plans) "
+                              f"({g['reason']})")
+    return failed, skipped
+
+
+def summarise(rows, quick=False, with_foam=True):
+    """Print every gate that failed or that no run evaluated (unevaluated), then the known failures
+    (validation.gates); returns the failures (known failures are not among them)."""
     failed, known, n_gates = [], [], 0
     for r in rows:
         res = json.loads(r.get("gates_json") or "[]")
@@ -388,6 +458,10 @@ def summarise(rows):
         known += [where + f for f in gates_mod.known(res)]
         if r["status"] != "ok":
             failed.append(where + f"{r['status']}: {r['status_reason'][:200]}")
+    lost, skipped = unevaluated(rows, quick, with_foam)
+    failed += lost
+    for line in skipped:
+        print("sph validate: gate " + line, file=sys.stderr)
     if not failed and n_gates == 0:  # e.g. a quick sweep of a case whose gates are at the full sweep's resolutions
         print("sph validate: no gate was evaluated: none of these runs is at a gated resolution (the case files' "
               "*.gates.toml; some are in the full sweep only)", file=sys.stderr)

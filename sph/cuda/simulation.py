@@ -153,6 +153,7 @@ class CudaSimulation:
         self.rho0 = scene["fluid"]["rho0"]
         self.stats = None
         self.compile_time = 0.0
+        self.loop_loaded = False  # sph.integrate.run: the first call of the step loop counts as compile time
         self.sorts = 0
         self.stepper = StepLoop(self)
 
