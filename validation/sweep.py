@@ -23,7 +23,7 @@ import pandas as pd
 from . import gates as gates_mod
 from reports.fmt import fmt_time
 
-from .jobs import CASES_DIR, FULL, QUICK, execute, plan_jobs, planned, unplanned_jobs
+from .jobs import CASES_DIR, FULL, QUICK, execute, plan_jobs, planned, unplanned_jobs, was_cached
 from .metrics import observed_order, rms
 from .runner import REPO
 
@@ -356,11 +356,12 @@ def run_local(jobs, n_jobs, tail=None):
     threads = max(1, (os.cpu_count() or 1) // n_jobs)
     rows = []
     t0 = time.perf_counter()
+    cached = [was_cached(j, None) for j in jobs]  # what the progress lines mark as read back, not run
     if n_jobs == 1:
         progress = [0.0, sum(j.est_s for j in jobs)]
         for k, j in enumerate(jobs):
             rows.append(execute(j, threads=threads))
-            _progress(k + 1, len(jobs), j, rows[-1], t0, progress, j.est_s)
+            _progress(k + 1, len(jobs), j, rows[-1], t0, progress, j.est_s, cached[k])
         if tail is not None:
             try:
                 tail.fn(*tail.args, threads=threads)
@@ -398,19 +399,21 @@ def run_local(jobs, n_jobs, tail=None):
             else:
                 rows.append(f.result())
                 order.done(i)
-                _progress(len(rows), len(jobs), jobs[i], rows[-1], t0, progress, w[i])
+                _progress(len(rows), len(jobs), jobs[i], rows[-1], t0, progress, w[i], cached[i])
             fill()
     return rows
 
 
-def _progress(done, total, job, row, t0, work, w):
+def _progress(done, total, job, row, t0, work, w, cached=False):
     """A finished run's line. work: [estimated seconds of the runs done, left], moved by this run's w (its
-    jobs.Job.est_s, plus COMPILE_S where it compiled its module); the ETA is the work left at the sweep's pace."""
+    jobs.Job.est_s, plus COMPILE_S where it compiled its module); the ETA is the work left at the sweep's pace.
+    cached: the row was read from the run's cache folder (its wall time is the run's, when it ran)."""
     wall = time.perf_counter() - t0
     work[0] += w
     work[1] -= w
     eta = wall * max(work[1], 0.0) / work[0] if work[0] > 0 else wall / done * (total - done)
-    print(f"[{done}/{total}] {job.label}: {row['status']} ({row['wall_time_s']:.1f} s)  elapsed {wall:.0f} s, "
+    took = f"cached: {row['wall_time_s']:.1f} s when it ran" if cached else f"{row['wall_time_s']:.1f} s"
+    print(f"[{done}/{total}] {job.label}: {row['status']} ({took})  elapsed {wall:.0f} s, "
           f"ETA {eta:.0f} s", file=sys.stderr)
 
 
