@@ -132,7 +132,7 @@ class DropletRest:
 
     def __init__(self, scene):
         if scene.dim != 2:
-            raise ValueError("analysis droplet_rest is 2D")
+            raise ValueError("analysis droplet_rest: needs case.dim = 2 (its shape moment m4 is a 2D one)")
         self.scene = scene
         self.rows = []
         self.R = None
@@ -313,8 +313,91 @@ ANALYSES = {"dam_break": DamBreak, "droplet": Droplet, "droplet_rest": DropletRe
 
 
 def analysis_for(scene):
+    """The scene's analysis (None for "none"), once it and the checks of FITS accept the scene; else a SceneError
+    `FILE: [validation] analysis = "NAME": what does not fit` (FILE: `--set validation.analysis` when the
+    analysis came from the command line, as sph.scene blames a key), which `sph run` turns into exit 2."""
     name = scene["validation"]["analysis"]
-    return ANALYSES[name](scene) if name != "none" else None
+    if name == "none":
+        return None
+    from sph.scene import SceneError, _blame
+
+    try:
+        analysis = ANALYSES[name](scene)
+        for check in FITS.get(name, ()):
+            check(scene)
+    except SceneError:
+        raise
+    except ValueError as e:
+        msg = str(e).removeprefix(f"analysis {name}: ")
+        raise SceneError(_blame("validation", "analysis", scene.overrides, scene.path), "validation",
+                         f'analysis = "{name}"', msg) from None
+    return analysis
+
+
+def dam_break_column(scene):
+    """Martin & Moyce's experiment, the only one their data (validation/references) cover: one column a =
+    case.length_scale wide and 2a high (n^2 = 2) on a dry bed, against the wall x- and on the floor (y-, z- in 3D:
+    the face below gravity), within a particle spacing dx (a box's lattice is whole particles: PySPH's 1 m x 2 m
+    column is 34 x 67 particles of 0.03 m, 1.02 x 2.01 m); in 3D across the whole depth y, between walls or
+    periodic (the 2D column extruded). ValueError naming what differs."""
+    g, dim, a, dx = scene["geometry"], scene.dim, scene["case"]["length_scale"], scene.dx
+    up, floor = dim - 1, "xyz"[dim - 1] + "-"
+    missing = [f for f in ("x-", floor) if f not in g["walls"]]
+    if missing:
+        raise ValueError(f"needs walls x- (behind the column) and {floor} (the bed); geometry.walls = {g['walls']} "
+                         f"lacks {' and '.join(missing)}")
+    blocks = g["fluid"]
+    if len(blocks) != 1:
+        raise ValueError(f"needs one fluid block, the column on a dry bed; geometry.fluid has {len(blocks)}")
+    b = blocks[0]
+    if b["kind"] != "box":
+        raise ValueError(f"needs geometry.fluid[0] to be a box (the column), got kind {b['kind']!r}")
+    lo, hi, bmin, bmax = g["domain_min"], g["domain_max"], b["min"], b["max"]
+    w, h = bmax[0] - bmin[0], bmax[up] - bmin[up]
+    if abs(w - a) > dx or abs(h - 2 * a) > dx:
+        raise ValueError(f"needs a column a wide and 2a high (Martin & Moyce's n^2 = 2, what their data cover; a = "
+                         f"case.length_scale = {a:g} m, within dx = {dx:g} m); geometry.fluid[0] is {w:g} m wide and "
+                         f"{h:g} m high")
+    if abs(bmin[0] - lo[0]) > dx or abs(bmin[up] - lo[up]) > dx:
+        raise ValueError(f"needs the column against the wall x- and on the floor {floor} (geometry.fluid[0].min = "
+                         f"domain_min = {lo}, within dx = {dx:g} m); geometry.fluid[0].min = {bmin}")
+    if dim == 3:
+        if abs(bmin[1] - lo[1]) > dx or abs(bmax[1] - hi[1]) > dx:
+            raise ValueError(f"needs the column across the whole depth y (the 2D column extruded: geometry.fluid[0] "
+                             f"from domain_min to domain_max along y, {lo[1]:g} to {hi[1]:g} m); it spans "
+                             f"{bmin[1]:g} to {bmax[1]:g} m")
+        if not g["periodic"][1] and not {"y-", "y+"} <= set(g["walls"]):
+            raise ValueError(f"needs the depth y closed, walls y- and y+ or periodic; geometry.walls = {g['walls']}")
+
+
+def channel_width(scene):
+    """Poiseuille's and Couette's series are across a channel of width L = case.length_scale between the walls
+    y- and y+ (the domain's faces): ValueError when the scene is not one."""
+    g, L = scene["geometry"], scene["case"]["length_scale"]
+    if not {"y-", "y+"} <= set(g["walls"]):
+        raise ValueError(f"needs walls y- and y+ (the channel's plates); geometry.walls = {g['walls']}")
+    width = g["domain_max"][1] - g["domain_min"][1]
+    if abs(L - width) > 1e-6 * width:
+        raise ValueError(f"needs case.length_scale = the channel's width between the walls y- and y+, domain_max[1] "
+                         f"- domain_min[1] = {width:g} m (the series' L); got {L:g} m")
+
+
+def free_drop(scene):
+    """A drop under surface tension alone (Rayleigh/Lamb's oscillation, Laplace's sigma/R at rest): ValueError
+    without surface tension, or with gravity or a body force."""
+    if scene["physics"]["surface_tension"] == "none" or not scene["fluid"]["sigma"] > 0.0:
+        raise ValueError("needs physics.surface_tension and fluid.sigma > 0 (its reference is a drop under surface "
+                         f"tension); got {scene['physics']['surface_tension']!r}, sigma = {scene['fluid']['sigma']:g}")
+    for key in ("gravity", "body_force"):
+        if any(scene.vector("physics", key)):
+            raise ValueError(f"needs physics.{key} = \"none\" (its reference is a free drop); got "
+                             f"{scene['physics'][key]}")
+
+
+# What an analysis's reference assumes of the scene beyond what its constructor checks (run by analysis_for,
+# after the constructor; the classes themselves observe any scene, as the tests use them)
+FITS = {"dam_break": (dam_break_column,), "poiseuille": (channel_width,), "couette": (channel_width,),
+        "droplet": (free_drop,), "droplet_rest": (free_drop,)}
 
 
 def _fluid_about_centre(P):

@@ -20,7 +20,7 @@ from . import analytic, metrics
 def cylinders(scene):
     """(centre (2,), R1, R2, Omega) of a 2D Taylor-Couette scene; ValueError naming what is missing."""
     if scene.dim != 2:
-        raise ValueError("analysis taylor_couette is 2D")
+        raise ValueError("analysis taylor_couette: needs case.dim = 2")
     obs = scene["geometry"]["obstacles"]
     inner = [b for b in obs if b["kind"] == "ellipse" and b.get("inside", True)]
     outer = [b for b in obs if b["kind"] == "ellipse" and not b.get("inside", True)]

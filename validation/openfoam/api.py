@@ -193,10 +193,15 @@ def run_interfoam(scene_path, resolution, out_root=None, np=1, force=False, prog
 
 
 def _extract(kind, scene, plan, case_dir, run_dir):
+    """The run's tables and metrics: the scene's analysis' (its recipe, case_kind); none without an analysis
+    (probes.csv only, for a scene with probes), as an SPH run of the scene has none."""
     L = scene["case"]["length_scale"]
     if plan["probes"]:
         raw = foam_probes.read_probes(case_dir, [p["name"] for p in plan["probes"]])
         _write_csv(run_dir / "probes.csv", raw)
+    if scene["validation"]["analysis"] == "none":
+        return {}
+    if plan["probes"]:
         if scene["validation"]["analysis"] == "impact":
             from ..cases import impact_series
             from ..metrics import impact_metrics
@@ -225,9 +230,10 @@ def main_foam(argv=None):
     """`sph foam CASE.toml --resolution N [--np N] [--force]`: run one case, print its metrics."""
     ap = argparse.ArgumentParser(prog="sph foam", description="Run one scene with OpenFOAM interFoam "
                                  "(cached under the project's runs/openfoam/) and print its metrics. The suite's "
-                                 "recipes: the case name picks one (dam_break*, droplet* or poiseuille*), which "
-                                 "meshes the domain's box (no obstacles); the cavities, Couette and Taylor-Green "
-                                 "run in icoFoam through `sph validate` only.")
+                                 "recipes: the scene's [validation] analysis picks one (dam_break, impact, droplet "
+                                 "or poiseuille; analysis \"none\": the case name, dam_break*, droplet* or "
+                                 "poiseuille*, and no metrics), which meshes the domain's box (no obstacles); the "
+                                 "cavities, Couette and Taylor-Green run in icoFoam through `sph validate` only.")
     ap.add_argument("scene", help="scene file, e.g. cases/dam_break_2d.toml")
     ap.add_argument("--resolution", type=float, required=True, help="cells per case.length_scale")
     ap.add_argument("--np", type=int, default=1, help="MPI processes (default 1: serial)")
@@ -286,6 +292,16 @@ def run_icofoam(scene_path, resolution, out_root=None, force=False, progress=Tru
     if not resolution > 0:
         raise ValueError(f"resolution must be > 0, got {resolution}")
     scene = load_scene_for(scene_path, resolution, overrides)
+    kind = icofoam.icofoam_kind(scene)  # by the name, as validation.jobs.foam_solver picks icoFoam
+    analysis = scene["validation"]["analysis"]
+    if kind is None:
+        raise CaseError(f"no icoFoam recipe for case {scene.name!r} (its name picks one: {', '.join(icofoam.KINDS)})")
+    if analysis != kind:
+        raise CaseError(f'{scene.path}: [validation] analysis = "{analysis}": case {scene.name!r} gets the icoFoam '
+                        f'recipe "{kind}" (by its name), which measures analysis "{kind}" only')
+    from ..cases import analysis_for
+
+    analysis_for(scene)  # the analysis's own refusal (the channel's width for couette, ...)
     sd = scene.to_dict()
     version = openfoam_version()
     key = cache_key(sd, resolution, version, icofoam.key_options(scene))

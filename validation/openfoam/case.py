@@ -2,16 +2,17 @@
 
 Nothing here is hand-written per case: the mesh, patches, phases, body forces, time control and the
 initial alpha.water all come from the scene (`sph.scene.Scene`) and the resolution (cells per
-case.length_scale). Case recipes:
+case.length_scale). Case recipes, picked by the scene's `[validation] analysis` (`case_kind`; a scene without
+one by its name's prefix):
 
-- dam break (`dam_break*`): water column(s) from the scene's boxes in the tank domain_min..domain_max;
-  the scene's walls are `wall` patches, every other face is the open `atmosphere` (inletOutlet /
-  totalPressure, as in the interFoam damBreak tutorial). Air above.
-- droplet (`droplet*`): the scene's ellipse in air, no gravity. With `symmetric=True` and a single
+- dam break (analyses "dam_break" and "impact"; `dam_break*`): water column(s) from the scene's boxes in the
+  tank domain_min..domain_max; the scene's walls are `wall` patches, every other face is the open
+  `atmosphere` (inletOutlet / totalPressure, as in the interFoam damBreak tutorial). Air above.
+- droplet ("droplet"; `droplet*`): the scene's ellipse in air, no gravity. With `symmetric=True` and a single
   ellipse at the domain centre only the quarter (2D) / octant (3D) x, y[, z] >= centre is meshed, the
   cut planes being `symmetryPlane`. Outer faces are `atmosphere` (the scene has no walls).
-- Poiseuille (`poiseuille*`): alpha = 1 everywhere (one phase), cyclic patches on periodic axes, walls
-  as in the scene, driven by a constant explicit momentum source rho*F (fvOptions
+- Poiseuille ("poiseuille"; `poiseuille*`): alpha = 1 everywhere (one phase), cyclic patches on periodic axes,
+  walls as in the scene, driven by a constant explicit momentum source rho*F (fvOptions
   `vectorSemiImplicitSource`, volumeMode specific, Sp = 0). Gravity cannot drive it: with a uniform
   density interFoam absorbs rho*g into p_rgh.
 
@@ -63,16 +64,39 @@ class CaseError(ValueError):
     """A scene that the interFoam recipes cannot represent."""
 
 
+# The interFoam recipe of each analysis it measures (validation/cases.py); "impact" is the dam break's recipe with
+# the scene's pressure probes. Another analysis has no recipe here (couette, cavity, taylor_green: icoFoam,
+# validation/openfoam/icofoam.py, through `sph validate`).
+RECIPES = {"dam_break": "dam_break", "impact": "dam_break", "droplet": "droplet", "poiseuille": "poiseuille"}
+NAME_KINDS = ("dam_break", "droplet", "poiseuille")  # the recipes a scene without an analysis picks by its name
+
+
 def case_kind(scene):
-    """'dam_break' | 'droplet' | 'poiseuille' from the scene name; CaseError for a scene with obstacles (the
-    recipes mesh the domain's box only: an obstacle would be left out without a word)."""
-    for kind in ("dam_break", "droplet", "poiseuille"):
-        if scene.name.startswith(kind):
-            if scene["geometry"]["obstacles"]:
-                raise CaseError(f"case {scene.name!r} has geometry.obstacles, which the interFoam recipes do not "
-                                "mesh (they mesh the domain's box)")
-            return kind
-    raise CaseError(f"no interFoam recipe for case {scene.name!r} (expected dam_break*, droplet* or poiseuille*)")
+    """'dam_break' | 'droplet' | 'poiseuille': the recipe of the scene's [validation] analysis (RECIPES), once that
+    analysis accepts the scene (validation.cases.analysis_for: its SceneError otherwise); for analysis "none" the
+    case name's prefix (dam_break*, droplet*, poiseuille*), run without metrics. CaseError for an analysis no
+    recipe measures, and for a scene with obstacles (the recipes mesh the domain's box only: an obstacle would be
+    left out without a word)."""
+    analysis = scene["validation"]["analysis"]
+    where = f'{scene.path}: [validation] analysis = "{analysis}"'
+    if analysis == "none":
+        kind = next((k for k in NAME_KINDS if scene.name.startswith(k)), None)
+        if kind is None:
+            raise CaseError(f"{where}: no interFoam recipe for case {scene.name!r} (without an analysis the name "
+                            "picks one: dam_break*, droplet* or poiseuille*)")
+    elif analysis in RECIPES:
+        kind = RECIPES[analysis]
+    else:
+        raise CaseError(f"{where}: no interFoam recipe measures it (sph foam runs the analyses "
+                        f"{', '.join(RECIPES)}; couette, cavity and taylor_green run in icoFoam through sph validate)")
+    if scene["geometry"]["obstacles"]:
+        raise CaseError(f"case {scene.name!r} has geometry.obstacles, which the interFoam recipes do not "
+                        "mesh (they mesh the domain's box)")
+    if analysis != "none":
+        from ..cases import analysis_for
+
+        analysis_for(scene)  # the analysis's own refusal (an a x 2a column for dam_break, ...): its metrics follow
+    return kind
 
 
 def _vec3(v):
