@@ -160,3 +160,14 @@ def test_a_cached_run_carries_this_sweeps_gates_into_the_table(tmp_path):
                         _row(20.0, 0.005, "b")], table) == 1
     df = pd.read_parquet(table)
     assert len(df) == 2 and json.loads(df[df.run_key == "a"].gates_json.iloc[0]) == [{"passed": False}]
+
+
+def test_sweep_checks_the_analysis_fits_before_running(tmp_path, monkeypatch, capsys):
+    from validation import sweep
+
+    (tmp_path / "mine_2d.toml").write_text(POIS.read_text().replace('name = "poiseuille_2d"', 'name = "mine_2d"')
+                                           .replace("length_scale = 0.001", "length_scale = 0.0005"))
+    monkeypatch.setattr(sweep, "CASES_DIR", tmp_path)
+    monkeypatch.setattr(sweep, "run_local", lambda *a, **k: pytest.fail("ran"))
+    assert sweep.main_validate(["--cases", "mine_2d", "--no-foam", "--table", str(tmp_path / "r.parquet")]) == 2
+    assert 'analysis = "poiseuille"' in capsys.readouterr().err

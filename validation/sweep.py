@@ -195,10 +195,14 @@ def main_validate(argv=None):
     names = sorted(args.cases) if args.cases else sorted(known)
     from sph.scene import load_scene
 
-    for c in names:  # every scene and gates file of the sweep checked before anything runs
+    from .cases import analysis_for
+
+    for c in names:  # every scene, its analysis and its gates file checked before anything runs
         try:
-            gates_mod.load_gates(load_scene(CASES_DIR / f"{c}.toml"))
-        except ValueError as e:  # sph.scene.SceneError, validation.gates.GateFileError
+            scene = load_scene(CASES_DIR / f"{c}.toml")
+            analysis_for(scene)
+            gates_mod.load_gates(scene)
+        except ValueError as e:  # sph.scene.SceneError (the analysis's too), validation.gates.GateFileError
             print(f"sph validate: error: {e}", file=sys.stderr)
             return 2
     with_foam = not args.no_foam
