@@ -78,14 +78,33 @@ def _read_mesh(name, mtime_ns):
                                 cell_normals=True, point_normals=False)
 
 
+def _inside_shell(cloud, shell):
+    if hasattr(cloud, "select_interior_points"):
+        return np.asarray(cloud.select_interior_points(shell)["selected_points"], dtype=bool)
+    return np.asarray(cloud.select_enclosed_points(shell)["SelectedPoints"], dtype=bool)  # pyvista < 0.47
+
+
 def inside_mesh(pts, mesh):
-    """Which of the points (3, n) lie inside the closed surface `mesh`."""
+    """Which of the points (3, n) lie inside the closed surface `mesh`. A mesh of several closed shells is tested
+    shell by shell (VTK's test holds for one shell that does not cross itself): inside the union of the shells,
+    but those that lie wholly inside another, which are its cavities (a hollow body). Two overlapping spheres in
+    one STL, as CAD exports overlapping bodies, lost 26 % of their inside and had fluid placed in them (a new
+    user's, session 24)."""
     import pyvista as pv
 
     cloud = pv.PolyData(np.ascontiguousarray(pts.T))
-    if hasattr(cloud, "select_interior_points"):
-        return np.asarray(cloud.select_interior_points(mesh)["selected_points"], dtype=bool)
-    return np.asarray(cloud.select_enclosed_points(mesh)["SelectedPoints"], dtype=bool)  # pyvista < 0.47
+    bodies = mesh.split_bodies() if mesh.n_cells else []
+    if len(bodies) <= 1:
+        return _inside_shell(cloud, mesh)
+    shells = [b.extract_surface(algorithm="dataset_surface") for b in bodies]
+    inside = [_inside_shell(cloud, sh) for sh in shells]
+    holes = []
+    for k, sh in enumerate(shells):  # a cavity: every vertex inside another shell
+        v = pv.PolyData(np.ascontiguousarray(sh.points))
+        holes.append(any(_inside_shell(v, o).all() for j, o in enumerate(shells) if j != k))
+    solid = np.any([m for m, h in zip(inside, holes) if not h], axis=0)
+    hollow = np.any([m for m, h in zip(inside, holes) if h] or [np.zeros(cloud.n_points, bool)], axis=0)
+    return solid & ~hollow
 
 
 def bounds(block):

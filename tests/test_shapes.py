@@ -85,3 +85,26 @@ def test_bad_shapes(name, dim, blocks, words, tmp_path, rejected):
     (tmp_path / "scene.toml").write_text(text)
     out = tmp_path / "out"
     rejected(["run", str(tmp_path / "scene.toml"), "--out", str(out), "--quiet"], out, words)
+
+
+def test_a_mesh_of_overlapping_or_nested_shells(tmp_path):
+    """Two overlapping spheres in one STL (CAD's overlapping bodies) are their union: VTK's inside test alone lost
+    26 % of it (a new user's obstacle with fluid placed inside it, session 24); a shell wholly inside another is a
+    cavity."""
+    import pyvista as pv
+
+    from sph.shapes import inside_mesh, read_mesh
+
+    def sphere(r, c=(0.0, 0.0, 0.0)):
+        return pv.Sphere(radius=r, center=c, theta_resolution=40, phi_resolution=40)
+
+    g = np.mgrid[-0.06:0.11:0.01, -0.06:0.061:0.01, -0.06:0.061:0.01].reshape(3, -1)
+    r0, r1 = np.linalg.norm(g, axis=0), np.linalg.norm(g - np.array([[0.05], [0.0], [0.0]]), axis=0)
+    far = (np.abs(r0 - 0.05) > 0.003) & (np.abs(r1 - 0.05) > 0.003)  # off the faceted surfaces
+    (sphere(0.05) + sphere(0.05, (0.05, 0.0, 0.0))).triangulate().save(tmp_path / "two.stl")
+    got = inside_mesh(g, read_mesh(str(tmp_path / "two.stl")))
+    assert np.array_equal(got[far], ((r0 < 0.05) | (r1 < 0.05))[far])
+    (sphere(0.05) + sphere(0.03)).triangulate().save(tmp_path / "hollow.stl")
+    got = inside_mesh(g, read_mesh(str(tmp_path / "hollow.stl")))
+    far = (np.abs(r0 - 0.05) > 0.003) & (np.abs(r0 - 0.03) > 0.003)
+    assert np.array_equal(got[far], ((r0 < 0.05) & (r0 > 0.03))[far])
