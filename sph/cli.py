@@ -4,6 +4,8 @@ Bad input (a scene with a wrong key, an impossible value, particles outside the 
 file) prints one line naming what is wrong and exits with code 2, before anything is written.
 """
 import argparse
+import json
+import signal
 import sys
 from pathlib import Path
 
@@ -54,6 +56,11 @@ def _run(argv):
             return fail(e)
         resume = (outputs, last_good)
         out = Path(args.resume)
+        other = _folder_case(out)
+        if other is not None and other != scene.name:  # a checkpoint copied in beside another scene's run
+            return fail(f"--resume {out}: the folder holds a run of case {other!r} (its summary.json), the checkpoint "
+                        f"one of {scene.name!r}: resuming would mix the two runs' files; resume in the checkpoint's "
+                        "own folder")
     else:
         if args.scene is None:
             return fail("a scene file is required (sph run SCENE.toml [--set section.key=value] [--out DIR])")
@@ -73,6 +80,7 @@ def _run(argv):
         if problem:
             return fail(f"--out {out}: cannot create the folder ({problem})")
     kw = dict(progress=not args.quiet, sim=sim, resume=resume)
+    signal.signal(signal.SIGTERM, _terminated)  # a batch system's stop (timeout, scancel, docker stop): as Ctrl-C
     try:
         if run_analysed is not None:
             summary, sim = run_analysed(scene, out, analysis, **kw)
@@ -84,12 +92,31 @@ def _run(argv):
         from .checkpoint import NAME
 
         again = f"; sph run --resume {out} continues from its last checkpoint" if (out / NAME).exists() else ""
-        print(f"\nsph run: {e or 'interrupted'}; the outputs so far are in {out}{again}", file=sys.stderr)
-        return 130
+        by = "terminated (SIGTERM): " if _TERM else ""
+        print(f"\nsph run: {by}{e or 'interrupted'}; the outputs so far are in {out}{again}", file=sys.stderr)
+        return 143 if _TERM else 130
     from .io import json_text
 
     print(json_text({k: summary[k] for k in ("case", "status", "steps", "wall_time_s", "metrics")}, indent=1))
     return 0 if summary["status"] == "ok" else 3
+
+
+_TERM = []  # set when the run was stopped by SIGTERM: exit 143 (128 + 15), as the shell's convention
+
+
+def _terminated(signum, frame):
+    """SIGTERM: stop as Ctrl-C does (the outputs so far, summary.json with status "interrupted"); it died with no
+    summary (a new user's `timeout` run, session 24)."""
+    _TERM.append(signum)
+    raise KeyboardInterrupt("terminated (SIGTERM)")
+
+
+def _folder_case(out):
+    """The case of the run whose summary.json is in `out`, or None (none there, or unreadable)."""
+    try:
+        return json.loads((Path(out) / "summary.json").read_text()).get("case")
+    except (OSError, ValueError, AttributeError):
+        return None
 
 
 def _make_folder(out):

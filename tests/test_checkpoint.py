@@ -126,3 +126,36 @@ def test_resume_bad_input(tmp_path, capsys):
     assert main(["run", str(DAM), "--resume", str(tmp_path)]) == 2
     assert "give no scene file" in capsys.readouterr().err
     assert not (tmp_path / "summary.json").exists()
+
+
+def test_sigterm_stops_as_ctrl_c_does(tmp_path):
+    """SIGTERM (timeout, scancel, docker stop): status "interrupted", summary.json and diagnostics.csv written,
+    exit 143; it died with neither (a new user's, session 24)."""
+    out = tmp_path / "run"
+    p = subprocess.Popen(_cmd(str(DAM), *_sets(), "--set", "numerics.t_end=5.0", "--out", str(out)), cwd=REPO,
+                         env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300
+    while not (out / "particles" / "particles_0002.vtp").exists() and p.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    p.send_signal(signal.SIGTERM)
+    assert p.wait(timeout=60) == 143, p.stderr.read()[-2000:]
+    assert "terminated (SIGTERM)" in p.stderr.read()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and (out / "diagnostics.csv").exists()
+
+
+def test_resume_refuses_a_checkpoint_beside_another_cases_run(tmp_path, capsys):
+    """A checkpoint copied into the folder of another scene's run: resuming it mixed the two runs' files (a new
+    user's, session 24); refused, exit 2, the folder untouched."""
+    import shutil
+
+    mine, other = tmp_path / "mine", tmp_path / "other"
+    run_scene(load_scene(DAM, {"numerics.resolution": 10.0, "numerics.t_end": 0.004, "output.checkpoint_every": 2}),
+              mine, progress=False)
+    other.mkdir()
+    (other / "summary.json").write_text(json.dumps({"case": "someone_elses", "status": "ok"}))
+    shutil.copy(mine / checkpoint.NAME, other / checkpoint.NAME)
+    before = sorted(p.name for p in other.iterdir())
+    assert main(["run", "--resume", str(other)]) == 2
+    assert "holds a run of case 'someone_elses'" in capsys.readouterr().err
+    assert sorted(p.name for p in other.iterdir()) == before
