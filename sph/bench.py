@@ -22,6 +22,7 @@ NUMBA_CACHE_DIR, so nothing of sph's own kernels is reused either) and again wit
 warm) directories. Threads: GNU OpenMP with a short spin (sph/__init__.py sets the defaults).
 """
 import argparse
+from pathlib import Path
 import json
 import os
 import platform
@@ -289,6 +290,8 @@ def main(argv=None):
     ap.add_argument("--steps-only", action="store_true",
                     help="only the whole-step tables (sph.bench_flow: scaling over N, the dam break flow)")
     a, rest = ap.parse_known_args(argv)
+    if a.json and not Path(a.json).resolve().parent.is_dir():  # said now, not after the benchmarks' minutes
+        ap.error(f"--json {a.json}: its folder {Path(a.json).resolve().parent} does not exist")
     if a.device == "cuda":
         from .cuda.bench import main as cuda_bench
 

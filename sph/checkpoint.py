@@ -109,7 +109,8 @@ def read(path):
             arrays = {k: z[k] for k in z.files}
         meta = json.loads(str(arrays.pop("meta")))
     except Exception as e:  # zipfile, numpy and json raise many kinds
-        raise CheckpointError(f"cannot read checkpoint {path}: {e}") from None
+        why = "not a checkpoint (.npz) archive" if "pickle" in str(e) else e  # numpy's words invite unsafe loading
+        raise CheckpointError(f"cannot read checkpoint {path}: {why}") from None
     if meta.get("format") != FORMAT:
         raise CheckpointError(f"checkpoint {path} has format {meta.get('format')!r}, expected {FORMAT}")
     missing = [k for k in [f"P_{f}" for f in P_FIELDS] + list(SIM_ARRAYS) if k not in arrays]

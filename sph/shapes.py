@@ -60,11 +60,21 @@ def read_mesh(path):
 def _read_mesh(name, mtime_ns):
     import pyvista as pv
 
+    import logging
+    import warnings
+
     path = Path(name)
+    logging.disable(logging.CRITICAL)  # pyvista logs VTK's reader errors (~25 lines for a broken STL): one line here
     try:
-        mesh = pv.read(path)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            mesh = pv.read(path)
     except Exception as e:  # VTK's readers raise many kinds
         raise ValueError(f"{path}: not a readable surface mesh ({e})") from None
+    finally:
+        logging.disable(logging.NOTSET)
+    if any("error" in str(w.message).lower() for w in caught):
+        raise ValueError(f"{path}: not a readable surface mesh (VTK's {path.suffix or 'file'} reader failed on it)")
     if not isinstance(mesh, pv.PolyData):
         mesh = mesh.extract_surface(algorithm="dataset_surface")
     if mesh.n_cells == 0:

@@ -396,3 +396,12 @@ def test_report_says_which_columns_it_filled_in(tmp_path, capsys):
     df = load_table(table)
     err = capsys.readouterr().err
     assert "resolution" in df.columns and "has no column" in err and "resolution" in err and "run_dir" in err
+
+
+def test_bench_json_folder_checked_before_the_benchmarks(capsys):
+    """sph bench --json into a folder that does not exist failed with a traceback after all its minutes."""
+    from sph.bench import main as bench_main
+
+    with pytest.raises(SystemExit) as e:
+        bench_main(["--json", "/nonexistent_folder/b.json", "--steps-only"])
+    assert e.value.code == 2 and "--json /nonexistent_folder/b.json: its folder" in capsys.readouterr().err

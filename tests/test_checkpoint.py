@@ -159,3 +159,11 @@ def test_resume_refuses_a_checkpoint_beside_another_cases_run(tmp_path, capsys):
     assert main(["run", "--resume", str(other)]) == 2
     assert "holds a run of case 'someone_elses'" in capsys.readouterr().err
     assert sorted(p.name for p in other.iterdir()) == before
+
+
+def test_a_checkpoint_that_is_no_archive_says_so(tmp_path, capsys):
+    """numpy's own words for it ("contains pickled (object) data ... load it unsafely") invited unpickling."""
+    (tmp_path / checkpoint.NAME).write_text("hello\n")
+    assert main(["run", "--resume", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "not a checkpoint (.npz) archive" in err and "pickle" not in err

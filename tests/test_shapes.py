@@ -108,3 +108,13 @@ def test_a_mesh_of_overlapping_or_nested_shells(tmp_path):
     got = inside_mesh(g, read_mesh(str(tmp_path / "hollow.stl")))
     far = (np.abs(r0 - 0.05) > 0.003) & (np.abs(r0 - 0.03) > 0.003)
     assert np.array_equal(got[far], ((r0 < 0.05) & (r0 > 0.03))[far])
+
+
+def test_a_broken_stl_is_one_line(tmp_path, capfd):
+    """An unreadable STL gave ~25 lines of VTK's errors, then "has no surface cells" (a new user's, session 24)."""
+    from sph.shapes import read_mesh
+
+    (tmp_path / "bad.stl").write_text("solid x\nfoo bar\n")
+    with pytest.raises(ValueError, match=r"bad\.stl: not a readable surface mesh \(VTK's \.stl reader failed"):
+        read_mesh(str(tmp_path / "bad.stl"))
+    assert "ERROR" not in capfd.readouterr().err
