@@ -208,3 +208,19 @@ def test_run_particle_files_carry_dx(tmp_path):
     again = pv.read(out)
     assert again.n_cells == own.n_cells and np.allclose(again.points, own.points, rtol=0, atol=1e-12)
     assert (out.stat().st_mode & 0o777) == (tmp_path / "summary.json").stat().st_mode & 0o777  # not 0600
+
+
+def test_cli_says_when_the_volumes_and_dx_disagree(tmp_path, capsys):
+    """--dx 10x the spacing of a file with mass and rho meshed 8 triangles of a ball without a word (a new user's,
+    session 24): a note names the spacing the volumes imply, and the no-surface error does too."""
+    g = np.mgrid[-0.1:0.1:0.01, -0.1:0.1:0.01, -0.1:0.1:0.01].reshape(3, -1).T
+    g = g[np.linalg.norm(g, axis=1) < 0.08]
+    p = pv.PolyData(g)
+    p["mass"], p["rho"] = np.full(len(g), 1e-3), np.full(len(g), 1000.0)
+    p.save(str(tmp_path / "ball.vtp"))
+    out = str(tmp_path / "s.vtp")
+    main_surface([str(tmp_path / "ball.vtp"), "--out", out, "--dx", "0.1"])
+    err = capsys.readouterr().err
+    assert "volumes mass / rho imply a spacing of 0.01" in err and "not dx = 0.1 (--dx)" in err
+    assert main_surface([str(tmp_path / "ball.vtp"), "--out", out, "--dx", "0.01"]) == 0
+    assert "imply" not in capsys.readouterr().err

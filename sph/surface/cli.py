@@ -111,6 +111,16 @@ def _read_points(path, with_walls=False):
     return pts, walls, _run_dx(data, path), vol
 
 
+def _volume_spacing(pts, vol):
+    """The spacing the particles' volumes imply, median(V)^(1/d) (d = 2 for points in the plane z = 0), or None
+    without volumes: `sph surface --dx` 10x the spacing of a file with mass and rho meshed 8 triangles, and a 2D
+    file with masses rho dx^3 was told to check its spacing (a new user's, session 24)."""
+    if vol is None or not len(vol):
+        return None
+    d = 2 if np.ptp(pts[:, 2]) == 0.0 else 3
+    return float(np.median(vol)) ** (1.0 / d)
+
+
 def _run_dx(data, path):
     """(dx, where from) of a file `sph run` wrote: its field data "dx", else the "dx" of the summary.json of
     its run folder (the file's folder or the one above: particles/particles_NNNN.vtp, last_good.vtp); else
@@ -156,6 +166,11 @@ def main_surface(argv=None) -> int:
             except ValueError as exc:
                 raise _BadInput(str(exc)) from None
             source = "estimated: the median nearest-neighbour distance; --dx gives the spacing"
+        implied = _volume_spacing(pts, vol)
+        if implied is not None and not 0.5 <= implied / dx <= 2.0:  # the field scales with V / dx^d
+            print("sph surface: note: the file's volumes mass / rho imply a spacing of %.4g (median V^(1/d)), not "
+                  "dx = %.4g (%s); the mesh uses both (a 2D file's masses are per metre of depth, rho dx^2)"
+                  % (implied, dx, source), file=sys.stderr)
         try:
             mesh = surface_from_particles(pts, dx, spacing=a.spacing, iso=a.iso,
                                           method="colour" if a.method == "color" else a.method,
@@ -165,7 +180,8 @@ def main_surface(argv=None) -> int:
         if mesh.n_cells == 0 and len(pts) > 0:
             raise _BadInput("no surface at --iso %g: the field stays below it everywhere (it is ~1 inside the "
                             "fluid; default 0.5)" % a.iso if a.iso is not None else
-                            "no surface found at the default iso 0.5 (--dx %g: is it the particles' spacing?)" % dx)
+                            "no surface found at the default iso 0.5 (--dx %g: is it the particles' spacing?%s)"
+                            % (dx, "" if implied is None else " the volumes mass / rho imply %.4g" % implied))
     except _BadInput as exc:
         print("sph surface: error: %s" % exc, file=sys.stderr)
         return EXIT_BAD_INPUT
