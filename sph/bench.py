@@ -22,7 +22,6 @@ NUMBA_CACHE_DIR, so nothing of sph's own kernels is reused either) and again wit
 warm) directories. Threads: GNU OpenMP with a short spin (sph/__init__.py sets the defaults).
 """
 import argparse
-from pathlib import Path
 import json
 import os
 import platform
@@ -31,6 +30,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numba
 import numpy as np

@@ -8,6 +8,8 @@ mesh     a closed triangulated surface in a file (STL, VTP, OBJ, PLY: anything p
          select_interior_points); refused when the surface has open edges (not closed) or no cells.
 A well-kept library does each inside test; what is written here is the checks and their messages.
 """
+import logging
+import warnings
 from functools import lru_cache
 from pathlib import Path
 
@@ -59,9 +61,6 @@ def read_mesh(path):
 @lru_cache(maxsize=8)
 def _read_mesh(name, mtime_ns):
     import pyvista as pv
-
-    import logging
-    import warnings
 
     path = Path(name)
     logging.disable(logging.CRITICAL)  # pyvista logs VTK's reader errors (~25 lines for a broken STL): one line here
