@@ -80,6 +80,7 @@ def _run(argv):
         if problem:
             return fail(f"--out {out}: cannot create the folder ({problem})")
     kw = dict(progress=not args.quiet, sim=sim, resume=resume)
+    _TERM.clear()
     before = signal.signal(signal.SIGTERM, _terminated)  # a batch system's stop (timeout, scancel): as Ctrl-C
     try:
         if run_analysed is not None:
@@ -89,14 +90,14 @@ def _run(argv):
 
             summary, sim = run_scene(scene, out, **kw)
     except KeyboardInterrupt as e:
-        signal.signal(signal.SIGTERM, before)
         from .checkpoint import NAME
 
         again = f"; sph run --resume {out} continues from its last checkpoint" if (out / NAME).exists() else ""
         by = "terminated (SIGTERM): " if _TERM else ""
         print(f"\nsph run: {by}{e or 'interrupted'}; the outputs so far are in {out}{again}", file=sys.stderr)
         return 143 if _TERM else 130
-    signal.signal(signal.SIGTERM, before)
+    finally:
+        signal.signal(signal.SIGTERM, before)
     from .io import json_text
 
     print(json_text({k: summary[k] for k in ("case", "status", "steps", "wall_time_s", "metrics")}, indent=1))

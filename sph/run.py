@@ -341,6 +341,12 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
 
     tables_at = [time.perf_counter()]
 
+    def write_tables():
+        io.write_csv(out / "diagnostics.csv", pd.DataFrame(diag))
+        if probes:
+            io.write_csv(out / "probes.csv", probes.frame())
+        tables_at[0] = time.perf_counter()
+
     def on_output(s):
         probes.maybe_sample(s)
         last_good["P"] = s.P.copy()
@@ -352,10 +358,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
             return
         diag.append(s.diagnostics_row())
         if time.perf_counter() - tables_at[0] >= TABLES_EVERY_S:  # the tables so far, for a run still going
-            io.write_csv(out / "diagnostics.csv", pd.DataFrame(diag))
-            if probes:
-                io.write_csv(out / "probes.csv", probes.frame())
-            tables_at[0] = time.perf_counter()
+            write_tables()
         k = len(diag) - 1
         if k % files_every != 0 and abs(s.t - t_end) > tol:  # output.files_every (and the last)
             return
@@ -423,11 +426,9 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
         print(f"{scene.name}: note: {paired:.0%} of the fluid particles end with a neighbour closer than dx/2: "
               f"the kernel's pairing (tensile) instability ({scene['numerics']['kernel']} at h = "
               f"{scene['numerics']['h_over_dx']:g} dx); the Wendland kernels are free of it", file=sys.stderr)
-    io.write_csv(out / "diagnostics.csv", pd.DataFrame(diag))
-    if probes:
-        if status == "ok":
-            probes.sample_end(sim)
-        io.write_csv(out / "probes.csv", probes.frame())
+    if probes and status == "ok":
+        probes.sample_end(sim)
+    write_tables()
     summary = {
         "case": scene.name, "dim": scene.dim, "n_fluid": sim.P.n_fluid, "n_wall": sim.P.n - sim.P.n_fluid,
         "dx": scene.dx, "h": scene.h, "resolution": scene["numerics"]["resolution"], "steps": sim.steps,

@@ -197,12 +197,13 @@ class Poiseuille:
     def scale(self):
         return analytic.poiseuille_umax(self.F, self.nu, self.L)
 
+    def profile_metrics(self, prof):
+        return metrics.poiseuille_metrics(prof, self.F, self.nu, self.L)
+
     def finish(self):
         prof = pd.concat(self.frames, ignore_index=True)
-        m = (metrics.poiseuille_metrics(prof, self.F, self.nu, self.L) if type(self) is Poiseuille else
-             metrics.couette_metrics(prof, self.u0, L=self.L))
         self.note_unsteady(prof)
-        return {"profiles.csv": prof}, m
+        return {"profiles.csv": prof}, self.profile_metrics(prof)
 
     def note_unsteady(self, prof):
         """Say so when the run ended before the flow was steady (its "_steady" metrics are then null,
@@ -232,6 +233,9 @@ class Couette(Poiseuille):
 
     def scale(self):
         return abs(self.u0)
+
+    def profile_metrics(self, prof):
+        return metrics.couette_metrics(prof, self.u0, L=self.L)
 
 
 def mode_amplitude(d, m, n, R):
