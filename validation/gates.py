@@ -93,6 +93,12 @@ def load_gates(scene):
     return gates
 
 
+def resolutions(g):
+    """The resolutions a gate needs runs at: an order gate's `resolutions`, another's `resolution`; [] for a gate
+    without one (it applies at every resolution)."""
+    return [float(r) for r in g.get("resolutions", [g["resolution"]] if "resolution" in g else [])]
+
+
 def evaluate(gates, metrics, resolution, solver="sph"):
     """Gate results for one run: every gate of this solver at this resolution (order gates excluded)."""
     out = []

@@ -143,13 +143,13 @@ def unplanned_jobs(case, quick):
     cases'). A new user's case was accepted by `--cases` and then run at none (session 24)."""
     from sph.scene import load_scene
 
-    from .gates import load_gates
+    from .gates import load_gates, resolutions
 
     scene = load_scene(CASES_DIR / f"{case}.toml")
     rs = {float(scene["numerics"]["resolution"])}
     for g in load_gates(scene):
         if g["solver"] == "sph" and not (quick and g["slow"]):
-            rs.update(float(r) for r in g.get("resolutions", [g["resolution"]] if "resolution" in g else []))
+            rs.update(resolutions(g))
     return [Job(case, "sph", r, est_s=_estimate(case, "sph", r)) for r in sorted(rs)]
 
 

@@ -439,7 +439,7 @@ def unevaluated(rows, quick=False, with_foam=True):
         for g in gates_mod.load_gates(load_scene(CASES_DIR / f"{case}.toml")):
             if quick and g["slow"]:
                 continue
-            need = [float(x) for x in g.get("resolutions", [g["resolution"]] if "resolution" in g else [])]
+            need = gates_mod.resolutions(g)
             have = ran.get((case, g["solver"]), set())
             where = f"{g['solver']} {case}: {g['metric']}" + (f" at resolution {need[-1]:g}" if len(need) == 1 else "")
             if g["solver"] != "sph" and not with_foam:
