@@ -56,10 +56,14 @@ def max_displacement(pos, pos_ref, fl, length, periodic):
     the prange body hit Numba's "unexpected cycle in lookup()" for some argument layouts, numba#10132.)"""
     n = pos.shape[1]
     nc = max(min(NCHUNK, n), 1)
-    d2 = np.zeros(nc)
+    d2 = np.empty(nc)  # and a serial loop after: one parallel region (sph.guards._reductions)
     for t in prange(nc):
         d2[t] = _max_disp2(pos, pos_ref, fl, length, periodic, t * n // nc, (t + 1) * n // nc)
-    return math.sqrt(d2.max())
+    m = d2[0]
+    for t in range(1, nc):  # NaN kept, as np.max keeps it
+        if d2[t] > m or math.isnan(d2[t]):
+            m = d2[t]
+    return math.sqrt(m)
 
 
 @njit(cache=True)

@@ -178,13 +178,17 @@ def _reductions(pos, vel, vel_prev, rho, rho_prev, acc, drho, mass, fl, pos_ref,
     non-finite index, first index outside [lo, hi], its axis, max displacement."""
     n = pos.shape[1]
     nc = max(min(NCHUNK, n), 1)
-    R = np.zeros((nc, 9))
+    # np.empty and loops: in a parallel function np.zeros and array expressions are parallel regions of their
+    # own (NUMBA_DEBUG_ARRAY_OPT_STATS=1), each a wake-up of the threads per step; every block writes its row of R
+    R = np.empty((nc, 9))
     I = np.full((nc, 4), -1)
     for t in prange(nc):
         _reduce_block(pos, vel, vel_prev, rho, rho_prev, acc, drho, mass, fl, pos_ref, dt, euler, dlo, length,
                       periodic, rho0, lo, hi, mode, t * n // nc, (t + 1) * n // nc, R, I, t)
     # combine the blocks in order
-    r = np.zeros(9)
+    r = np.empty(9)
+    for q in range(9):
+        r[q] = 0.0
     idx = np.full(4, -1)
     afinite = True
     for b in range(nc):
@@ -235,10 +239,15 @@ def max_acceleration(acc, fl):
     some |a| is not finite."""
     n = acc.shape[1]
     nc = max(min(NCHUNK, n), 1)
-    a2 = np.zeros(nc)
+    a2 = np.empty(nc)  # and a serial loop after: one parallel region (_reductions)
     for t in prange(nc):
         a2[t] = _max_accel2(acc, fl, t * n // nc, (t + 1) * n // nc)
-    return math.sqrt(a2.max()) if np.isfinite(a2).all() else np.inf
+    m = 0.0
+    for t in range(nc):
+        if not math.isfinite(a2[t]):
+            return np.inf
+        m = max(m, a2[t])
+    return math.sqrt(m)
 
 
 def check(sim):

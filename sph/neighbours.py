@@ -181,10 +181,26 @@ def chunksize(typingctx, n):
     return types.intp(n), codegen
 
 
+@intrinsic
+def threads(typingctx):
+    """numba.get_num_threads() in compiled code: the threads the parallel loops after it use. Numba's own
+    calls the layer through a ctypes pointer, which keeps a function that calls it out of the cache; this
+    calls the layer's C function by name (as chunksize), so it caches."""
+    def codegen(context, builder, sig, args):  # declared as Numba's parallel loops declare it (one module)
+        u = llir.IntType(types.intp.bitwidth)
+        get = cgutils.get_or_insert_function(builder.module, llir.FunctionType(u, []), "get_num_threads")
+        return builder.call(get, [])
+    return types.intp(), codegen
+
+
 if numba.config.DISABLE_JIT:  # NUMBA_DISABLE_JIT=1 (Python debugging, the CUDA simulator's CPU reference)
     def chunksize(n):
         """Python: the chunk size is the threading layer's (no parallel loops run)."""
         return 0
+
+    def threads():
+        """Python: numba.get_num_threads()."""
+        return numba.get_num_threads()
 
 
 @njit(cache=True)

@@ -38,10 +38,11 @@ def NAME(ARGS):
     for s_ in range(ns):
         for k_ in range(NSCR):
             scratch[s_, k_] = 0
-    # strips handed out one at a time (Numba's default gives each thread an equal share of them, in order:
-    # with the fluid in the bottom rows the first thread had every fluid strip); the sums do not change,
-    # as a phase's strips write to disjoint particles
-    chunk = chunksize(1)
+    # strips handed out one at a time on several threads (Numba's default gives each thread an equal share of
+    # them, in order: with the fluid in the bottom rows the first thread had every fluid strip), the default on
+    # one (a call of the loop's body per strip costs: dam_break_2d at a/dx 20, 148 -> 140 us); the sums do not
+    # change, as a phase's strips write to disjoint particles
+    chunk = chunksize(1 if threads() > 1 else 0)
     for phase in range(2):
         for s2 in prange((ns - phase + 1) // 2):
             s = 2 * s2 + phase
