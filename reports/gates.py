@@ -3,10 +3,19 @@
 A gate is {"metric", "op", "threshold", "value", "passed", "resolution", "reason"} as validation/gates
 writes it into the results row; `passed` None means not evaluated (for example gated at another
 resolution) and counts neither for nor against. A run that is not ok shows its status in place of values.
+A gate of the case's gates file that no latest run carries because the table has no run at its resolution is a
+row too, "not run", counted as not evaluated (not_run_rows; `sph validate` names it NOT EVALUATED).
 """
 from __future__ import annotations
 
+import math
+from pathlib import Path
+
+from sph.scene import SceneError, load_scene
+from validation import gates as gates_mod
+
 from .fmt import MISSING, case_href, finite, fmt, fmt_time
+from .scene import case_file
 from .table import Run, sort_key
 
 
@@ -50,12 +59,54 @@ def gate_rows(runs: list[Run]) -> list[dict]:
     return rows
 
 
+def _not_run_reason(g: dict, missing: list[float], have: set) -> str:
+    solver = g["solver"]
+    at = f"at resolution {', '.join(fmt(x) for x in missing)}" if missing else "at any resolution"
+    why = (f"The table has no {solver} run {at} with the case file's settings (it has "
+           f"{', '.join(fmt(x) for x in sorted(have)) or 'none'}), so no run evaluated this gate")
+    if g.get("slow"):
+        why += "; a slow gate: the full sweep (make validate) runs it, the quick one (QUICK=1) does not"
+    return f"{why}. {g['reason']}"
+
+
+def not_run_rows(runs: list[Run], cases_dir: Path | None = None) -> list[dict]:
+    """One row per gate of each case's gates file that no latest run evaluated because the table has no run at
+    a resolution it needs (validation.gates.resolutions; any resolution for a gate without one) of its solver
+    with the case file's settings: `sph validate` names these NOT EVALUATED (validation.sweep.unevaluated), the
+    report left them out (a quick sweep's slow gates, a resolution no plan runs). A case file or gates file that
+    does not load adds nothing here (its page says why)."""
+    rows = []
+    for case in sorted({r.case for r in runs}):
+        f = case_file(case, cases_dir)
+        if f is None:
+            continue
+        try:
+            gl = gates_mod.load_gates(load_scene(f))
+        except (SceneError, gates_mod.GateFileError):
+            continue
+        for g in gl:
+            have = {r.resolution for r in runs if r.latest and r.case == case and r.solver == g["solver"]
+                    and not r.settings and finite(r.resolution)}
+            need = gates_mod.resolutions(g)
+            missing = [x for x in need if not any(math.isclose(x, h, rel_tol=1e-9) for h in have)]
+            if have and not missing:
+                continue
+            rows.append(dict(case=case, case_href=case_href(case), solver=g["solver"], settings="defaults",
+                             resolution=MISSING, run_key="", short_key=MISSING, run_status="not run",
+                             metric=g["metric"], rule=_rule(g),
+                             gate_resolution=", ".join(fmt(x) for x in need) or "any", value=MISSING, result="na",
+                             result_text="not run", reason=_not_run_reason(g, missing, have), counted="na",
+                             not_run=True))
+    return rows
+
+
 def gate_counts(rows: list[dict]) -> dict:
     c = {"pass": 0, "fail": 0, "na": 0, "known": 0}
     for r in rows:
         c[r["counted"]] += 1
         c["known"] += bool(r.get("known"))
-    c["from_not_ok"] = sum(1 for r in rows if r["run_status"] != "ok")
+    c["not_run"] = sum(1 for r in rows if r.get("not_run"))
+    c["from_not_ok"] = sum(1 for r in rows if r["run_status"] != "ok" and not r.get("not_run"))
     c["total"] = len(rows)
     return c
 

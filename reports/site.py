@@ -17,7 +17,7 @@ import pandas as pd
 
 from . import pages
 from .fmt import case_href, safe_name
-from .gates import cheapest_passing, gate_counts, gate_rows
+from .gates import cheapest_passing, gate_counts, gate_rows, not_run_rows
 from .scene import case_scene, dimensionless_groups, scene_rows, variant_rows
 from .table import ReportInputError, Run, environment, not_ok_rows, run_rows
 
@@ -127,7 +127,8 @@ def write_site(site: Path, table_path: Path, runs: list[Run], cases_dir: Path | 
     cases = sorted({r.case for r in runs})
     common = dict(generated=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
                   cases=[dict(name=c, href=case_href(c)) for c in cases])
-    grows = gate_rows(runs)
+    # each case's gates: its runs' first, then those no run evaluated (stable sort: gate_rows is by case already)
+    grows = sorted(gate_rows(runs) + not_run_rows(runs, cases_dir), key=lambda g: g["case"])
     manifest, case_summaries = {}, []
     for summary, figs in _case_pages(site, cases, runs, grows, common, cases_dir):
         case_summaries.append(summary)

@@ -334,3 +334,34 @@ def test_case_pages_in_worker_processes_same_site(site, tmp_path, monkeypatch):
     one, two = _pages(site["out"]), _pages(out)
     assert {k: stamp.sub("", v) for k, v in two.items()} == {k: stamp.sub("", v) for k, v in one.items()}
     assert (out / "figures.json").read_text() == (site["out"] / "figures.json").read_text()
+
+
+def test_gates_at_a_resolution_the_table_has_no_run_of_are_listed_not_run(tmp_path):
+    """A gate of the case's gates file whose resolution no latest run of the table has (a slow gate after a quick
+    sweep, a resolution no plan runs) is a row of the gate tables, "not run", with why, and counted as not
+    evaluated: `sph validate` names it NOT EVALUATED, the report left it out (probe 7)."""
+    inputs = make_inputs(tmp_path / "in")
+    (inputs["cases_dir"] / "poiseuille_2d.gates.toml").write_text(
+        '[[gate]]\nmetric = "m_l2_steady"\nop = "<="\nthreshold = 0.01\nresolution = 20.0\nreason = "run at 20"\n\n'
+        '[[gate]]\nmetric = "m_l2_steady"\nop = "<="\nthreshold = 0.001\nresolution = 40.0\nslow = true\n'
+        'reason = "fine gate"\n\n'
+        '[[gate]]\nmetric = "order:m_l2_steady"\nop = ">="\nthreshold = 1.8\nresolutions = [10.0, 20.0, 40.0]\n'
+        'slow = true\nreason = "order gate"\n\n'
+        '[[gate]]\nmetric = "m_l2_steady"\nop = "<="\nthreshold = 0.01\nresolution = 20.0\nsolver = "icofoam"\n'
+        'reason = "reference gate"\n')
+    index = B.build_report(inputs["table"], tmp_path / "site", runs_root=inputs["runs_root"],
+                           cases_dir=inputs["cases_dir"])
+    html = (index.parent / "poiseuille_2d.html").read_text()
+    rows = re.findall(r'<tr class="gate-row[^"]*"[^>]*data-status="not run"[^>]*>(.*?)</tr>', html, re.S)
+    assert len(rows) == 3, rows
+    fine, order, ico = rows
+    assert "<code>m_l2_steady</code>" in fine and ">40<" in fine and "not run" in fine and "fine gate" in fine
+    assert "no sph run at resolution 40" in fine and "it has 10, 20" in fine and "slow" in fine
+    assert "<code>order:m_l2_steady</code>" in order and "10, 20, 40" in order and "resolution 40" in order
+    assert "no icofoam run" in ico and "it has none" in ico
+    assert "run at 20" not in " ".join(rows)  # the gate at 20 has its run: not listed as not run
+    counts = re.search(r'class="n-na">(\d+)<', html).group(1)
+    assert int(counts) == 3
+    index_html = index.read_text()
+    assert len(re.findall(r'data-status="not run"', index_html)) == 3
+    assert re.search(r'3 not run', index_html)
