@@ -365,3 +365,25 @@ def test_gates_at_a_resolution_the_table_has_no_run_of_are_listed_not_run(tmp_pa
     index_html = index.read_text()
     assert len(re.findall(r'data-status="not run"', index_html)) == 3
     assert re.search(r'3 not run', index_html)
+
+
+def test_a_run_whose_folder_is_missing_is_named_where_its_figures_are(tmp_path):
+    """A latest ok run whose run_dir is gone is left out of the time-series figures, and the page says so beside
+    them; before, its line vanished from the dam-break front (and the Poiseuille profile fell back to the next
+    resolution) with only "(not found)" in the runs table's folder column (probe 4, probe 7)."""
+    import shutil
+
+    inputs = make_inputs(tmp_path / "in")
+    df = inputs["df"]
+    gone = df[(df.case == "dam_break_2d") & (df.solver == "sph") & (df.resolution == 40)].iloc[0]
+    shutil.rmtree(inputs["runs_root"] / gone["run_dir"])
+    index = B.build_report(inputs["table"], tmp_path / "site", runs_root=inputs["runs_root"],
+                           cases_dir=inputs["cases_dir"])
+    html = (index.parent / "dam_break_2d.html").read_text()
+    manifest = json.loads((index.parent / "figures.json").read_text())
+    assert gone["run_key"] not in manifest["img/dam_break_2d/front.png"]["run_keys"]
+    notes = re.findall(r'<p class="note">(.*?)</p>', html, re.S)
+    lost = [n for n in notes if gone["run_key"][:10] in n]
+    assert len(lost) == 1 and "not found" in lost[0] and html_escape(str(gone["run_dir"])) in lost[0], notes
+    poiseuille = (index.parent / "poiseuille_2d.html").read_text()
+    assert "not found" not in " ".join(re.findall(r'<p class="note">(.*?)</p>', poiseuille, re.S))

@@ -58,7 +58,15 @@ def run_scene(page: Page, r: Run) -> dict:
 
 
 def series_runs(page: Page) -> list[Run]:
-    """The latest ok runs with a folder, at most MAX_SERIES_RUNS (the finest first)."""
+    """The latest ok runs with a folder, at most MAX_SERIES_RUNS (the finest first). The latest ok runs whose
+    folder is not found are named in a note beside the figures they are left out of (a run's line vanished from
+    the dam-break front without a word, the runs table's "(not found)" the only trace)."""
+    lost = [r for r in page.ok_latest if not r.run_dir]
+    note = ("Left out of the figures below (they are drawn from each run's folder): "
+            + "; ".join(f"run {r.short_key} ({r.label}): its folder {r.run_dir_raw or '(none in the table)'} was "
+                        "not found" for r in lost) + " (sph report --runs-root says where relative folders lie).")
+    if lost and note not in page.notes:
+        page.notes.append(note)
     rs = [r for r in page.ok_latest if r.run_dir]
     if len(rs) > MAX_SERIES_RUNS:
         rs = sorted(rs, key=lambda r: (-(r.resolution if finite(r.resolution) else 0), r.solver))[:MAX_SERIES_RUNS]
