@@ -141,3 +141,25 @@ def test_case_page_in_chromium(browser, site, case, n_plots, n_surfaces):
         page.close()
     assert not errors, errors
     assert requests and all(u.startswith("file://") for u in requests), requests
+
+
+@pytest.mark.parametrize("name", ["index.html", "dam_break_2d.html", "droplet_3d.html"])
+def test_pages_fit_a_phone_width_window(browser, site, name):
+    """At 375 px (a phone) nothing but the wide tables' own scrolling boxes is wider than the window: the case
+    links of the header had no break between them (the page was 1535 px wide at every window width with the
+    13 cases), and the figure grid's and the scene/groups columns' minimum widths (576, 420 px) were wider than
+    a phone."""
+    page = site["out"] / name
+    p = browser.new_page(viewport={"width": 375, "height": 800})
+    try:
+        p.goto(page.resolve().as_uri(), wait_until="load")
+        # the fixture has 3 cases; the real report has 13: five times the header's case links
+        p.evaluate("() => { const n = document.querySelector('header.top nav'); n.innerHTML = n.innerHTML.repeat(5); }")
+        wide = p.evaluate("""() => Array.from(document.querySelectorAll('body *')).filter(e =>
+            e.getBoundingClientRect().right > window.innerWidth + 1 && !e.closest('.table-wrap')).map(e =>
+            e.tagName + '.' + e.className + ' ' + Math.round(e.getBoundingClientRect().right))""")
+        assert wide == [], wide
+        assert p.evaluate("document.documentElement.scrollWidth") <= 375
+        assert p.evaluate("() => Array.from(document.images).every(i => i.clientWidth <= window.innerWidth)")
+    finally:
+        p.close()
