@@ -1,6 +1,7 @@
 """validation/rows.py: one results-row contract for SPH, interFoam and failed jobs; the run key's sources
 (validation/runner.py). No run needed."""
 import json
+import sys
 from pathlib import Path
 
 from sph.kernels import support_radius
@@ -67,3 +68,25 @@ def test_git_commit_marks_a_changed_tree(tmp_path, monkeypatch):
     assert rows_mod.git_commit() == clean
     (tmp_path / "a.py").write_text("x = 2\n")
     assert rows_mod.git_commit() == clean + "-dirty"
+
+
+def test_run_key_hashes_every_suite_module_a_run_imports_and_the_reference_data():
+    """Every validation module a run reaches through its imports (validation.runner -> analysis -> cases -> ...),
+    and the experimental data the analyses compare with, is in the run key: cavity.py and taylor_couette.py, split
+    out of cases.py, were not, so an edit of their analysis kept the cached runs' metrics and tables (probe 7)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from test_structure import import_graph
+
+    from validation.runner import REPO, source_files
+
+    g, seen, todo = import_graph(), set(), ["validation.runner"]
+    while todo:
+        m = todo.pop()
+        if m not in seen:
+            seen.add(m)
+            todo += [t for t in g.get(m, ()) if t.startswith("validation.")]
+    files = set(source_files())
+    missing = sorted(m for m in seen if REPO / (m.replace(".", "/") + ".py") not in files)
+    assert not missing, missing
+    data = set((REPO / "validation" / "references" / "experimental").glob("*.csv"))
+    assert data and data <= files, sorted(p.name for p in data - files)

@@ -22,15 +22,18 @@ def runs_root():
 # What can change an SPH run's result or its cached row: the solver (every module under sph/, its
 # subpackages included: the surface mesher writes the run's surface files when output.surface is
 # set), its defaults, and the case analysis and row (not the sweep, the report, the distribution or
-# the OpenFOAM side, whose edits must not invalidate every cached run).
-RESULT_SOURCES = ("runner.py", "analysis.py", "cases.py", "metrics.py", "analytic.py", "references.py",
-                  "gates.py", "rows.py")
+# the OpenFOAM side, whose edits must not invalidate every cached run), with the analyses split out of
+# cases.py (cavity, taylor_couette: an edit of theirs kept the cached runs' tables) and the experimental data
+# the analyses compare with.
+RESULT_SOURCES = ("runner.py", "analysis.py", "cases.py", "cavity.py", "taylor_couette.py", "metrics.py",
+                  "analytic.py", "references.py", "gates.py", "rows.py")
 
 
 def source_files():
     """The files whose bytes `solver_source_hash` hashes, in a fixed order."""
     solver = sorted((REPO / "sph").rglob("*.py"), key=lambda p: p.relative_to(REPO).as_posix())
-    return solver + [REPO / "sph" / "defaults.toml"] + [REPO / "validation" / f for f in RESULT_SOURCES]
+    data = sorted((REPO / "validation" / "references" / "experimental").glob("*.csv"))
+    return solver + [REPO / "sph" / "defaults.toml"] + [REPO / "validation" / f for f in RESULT_SOURCES] + data
 
 
 def solver_source_hash():
