@@ -134,19 +134,20 @@ def droplet_axes(runs: Sequence[dict], path: Path) -> Path:
 MAX_PROFILES = 8  # profile times in one figure, the first and last among them
 
 
-def poiseuille_profiles(profiles, title: str, path: Path, xlabel: str = "u [m/s]", ylabel: str = "y [m]") -> Path:
-    """u(y) at the probe times: SPH points against u_ref lines. profiles: DataFrame t, y, u, u_ref (the
-    labels name what u and y are: the Taylor-Couette page plots u_theta(r))."""
+def poiseuille_profiles(profiles, title: str, path: Path, xlabel: str = "u [m/s]", ylabel: str = "y [m]",
+                        coord: str = "y") -> Path:
+    """u(y) at the probe times: SPH points against u_ref lines. profiles: DataFrame t, `coord` (y), u, u_ref (the
+    labels name what u and the coordinate are: the Taylor-Couette page plots u_theta(r), coord "r")."""
     fig, ax = _new(title, xlabel, ylabel)
     cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     times = np.unique(profiles["t"].to_numpy())
     if len(times) > MAX_PROFILES:  # an OpenFOAM run samples at each of its writes: a legend that fits
         times = times[np.unique(np.linspace(0, len(times) - 1, MAX_PROFILES).round().astype(int))]
     for i, (t, g) in enumerate(profiles[profiles["t"].isin(times)].groupby("t", sort=True)):
-        g = g.sort_values("y")
+        g = g.sort_values(coord)
         c = cycle[i % len(cycle)]
-        ax.plot(g["u_ref"], g["y"], "-", color=c, lw=1.0, label=f"t = {t:.4g} s")
-        ax.plot(g["u"], g["y"], "o", color=c, ms=3.5, mfc="none")
+        ax.plot(g["u_ref"], g[coord], "-", color=c, lw=1.0, label=f"t = {t:.4g} s")
+        ax.plot(g["u"], g[coord], "o", color=c, ms=3.5, mfc="none")
     umax = float(np.nanmax(np.abs(profiles[["u", "u_ref"]].to_numpy()))) if len(profiles) else 0.0
     if np.isfinite(umax) and umax > 0:
         ax.set_xlim(right=1.45 * umax)  # room for the legend on the right

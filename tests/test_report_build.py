@@ -387,3 +387,26 @@ def test_a_run_whose_folder_is_missing_is_named_where_its_figures_are(tmp_path):
     assert len(lost) == 1 and "not found" in lost[0] and html_escape(str(gone["run_dir"])) in lost[0], notes
     poiseuille = (index.parent / "poiseuille_2d.html").read_text()
     assert "not found" not in " ".join(re.findall(r'<p class="note">(.*?)</p>', poiseuille, re.S))
+
+
+@pytest.mark.parametrize("radius_column", ["r", "y"])
+def test_taylor_couette_page_draws_u_theta_of_r(tmp_path, radius_column):
+    """The Taylor-Couette page draws u_theta(r) from profiles.csv's `r` column, and from the `y` column of the
+    runs written before it was named so (cached run folders keep their files)."""
+    import numpy as np
+
+    from reports.scene import CaseScene
+    from reports.table import load_table, rows_to_runs
+
+    inputs = make_inputs(tmp_path / "in")
+    runs = [r for r in rows_to_runs(load_table(inputs["table"]), inputs["table"], inputs["runs_root"])
+            if r.case == "poiseuille_2d" and r.run_dir]
+    r_ = np.linspace(1.05e-3, 1.95e-3, 10)
+    for r in runs:
+        (r.run_dir / "profiles.csv").unlink()
+        pd.DataFrame({"t": 0.1, radius_column: r_, "u": 1e-5 * (2e-3 - r_) / 1e-3,
+                      "u_ref": 1e-5 * (2e-3 - r_) / 1e-3}).to_csv(r.run_dir / "profiles.csv", index=False)
+    page = pages.case_page("poiseuille_2d", runs, CaseScene({}, "test", "taylor_couette"), tmp_path / "img")
+    drawn = [f for f in page.figures if f["src"].endswith("profiles_sph.png")]
+    assert len(drawn) == 1 and "u_theta(r)" in drawn[0]["title"], page.figures
+    assert (tmp_path / "img" / "profiles_sph.png").stat().st_size > 0

@@ -55,3 +55,26 @@ def test_cylinders_of_the_case_and_what_is_missing():
     moved = [{**obs[0], "center": [1e-4, 0.0]}, obs[1]]
     with pytest.raises(ValueError, match="one centre"):
         cylinders(load_scene(CASE, {"geometry.obstacles": moved}))
+
+
+def test_profiles_name_the_radius_r():
+    """profiles.csv's radius column is `r` (it was `y`, as the channels' wall distance, a column whose name said
+    the wrong thing): each ring's mean radius, with u its mean u_theta (probe 7)."""
+    from types import SimpleNamespace
+
+    from validation.taylor_couette import TaylorCouette
+
+    scene = load_scene(CASE, {"numerics.resolution": 10.0})
+    tc = TaylorCouette(scene)
+    dx = scene.dx
+    radii = tc.R1 + dx * np.array([0.3, 0.6, 1.5, 2.5])       # two particles in ring 0, one each in rings 1 and 2
+    theta = np.array([0.0, 1.0, 2.0, 3.0])
+    pos = tc.c[:, None] + radii * np.array([np.cos(theta), np.sin(theta)])
+    ut = np.array([1e-5, 2e-5, 3e-5, 4e-5])
+    vel = ut * np.array([-np.sin(theta), np.cos(theta)])
+    tc.observe(SimpleNamespace(t=0.1, P=SimpleNamespace(pos=pos, vel=vel, fl=np.ones(4))))
+    tables, _ = tc.finish()
+    prof = tables["profiles.csv"]
+    assert list(prof.columns) == ["t", "r", "u", "u_ref"]
+    assert prof["r"].to_numpy() == pytest.approx([radii[:2].mean(), radii[2], radii[3]])
+    assert prof["u"].to_numpy() == pytest.approx([1.5e-5, 3e-5, 4e-5])

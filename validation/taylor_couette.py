@@ -63,10 +63,10 @@ class TaylorCouette:
         n = np.bincount(ring)
         has = n > 0
         ref = analytic.taylor_couette_u(r, sim.t, self.omega, self.R1, self.R2, self.nu)
-        self.frames.append(pd.DataFrame({"t": sim.t, "y": np.bincount(ring, r)[has] / n[has],
+        self.frames.append(pd.DataFrame({"t": sim.t, "r": np.bincount(ring, r)[has] / n[has],
                                          "u": np.bincount(ring, ut)[has] / n[has],
                                          "u_ref": np.bincount(ring, ref)[has] / n[has]}))
 
     def finish(self):
-        prof = pd.concat(self.frames, ignore_index=True)  # y: the ring's mean radius r (m), u: u_theta
+        prof = pd.concat(self.frames, ignore_index=True)  # r: the ring's mean radius (m), u: u_theta
         return {"profiles.csv": prof}, metrics.profile_metrics(prof, abs(self.omega) * self.R1)

@@ -11,12 +11,17 @@ ANALYSIS = "poiseuille"
 MAIN_METRICS = ("l2_steady", "linf_steady")
 
 
-def series_figures(page: Page, quantity: str = "u(y)", axes: tuple = ("u [m/s]", "y [m]")) -> bool:
-    """One profile figure per solver (its finest run); `quantity`, `axes`: what u and y are."""
+def series_figures(page: Page, quantity: str = "u(y)", axes: tuple = ("u [m/s]", "y [m]"), coord: str = "y",
+                   older: tuple = ()) -> bool:
+    """One profile figure per solver (its finest run); `quantity`, `axes`: what u and the profile's coordinate
+    are; `coord`: the coordinate's column in profiles.csv (`older`: its names in runs written before)."""
     prof_runs = []
     for r in series_runs(page):
         p = read_run_csv(r.run_dir / "profiles.csv")
-        if p is not None and {"t", "y", "u", "u_ref"} <= set(p.columns):
+        old = [c for c in older if p is not None and coord not in p.columns and c in p.columns]
+        if old:
+            p = p.rename(columns={old[0]: coord})
+        if p is not None and {"t", coord, "u", "u_ref"} <= set(p.columns):
             prof_runs.append((r, p))
     # one profile figure per solver: its finest run
     for solver in sorted({r.solver for r, _ in prof_runs}):
@@ -25,5 +30,5 @@ def series_figures(page: Page, quantity: str = "u(y)", axes: tuple = ("u [m/s]",
         out = page.figure(f"profiles_{safe_name(solver)}.png", f"Velocity profiles {quantity}, {r.label}",
                           f"{quantity} of run {r.short_key} ({r.label}) at the probe times (points) against u_ref "
                           "from profiles.csv (lines).", [r])
-        F.poiseuille_profiles(p, f"{quantity}: {r.label}", out, *axes)
+        F.poiseuille_profiles(p, f"{quantity}: {r.label}", out, *axes, coord=coord)
     return bool(prof_runs)
