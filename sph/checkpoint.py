@@ -15,9 +15,11 @@ dt_limit, stats, the checked scene (data, path, overrides) and the outputs so fa
 diagnostics rows, observers' rows as JSON, the wall time spent). JSON keeps every float exactly
 (Python writes the shortest repr that reads back to the same double).
 """
+import copy
 import json
 import os
 import re
+import sys
 import time
 from pathlib import Path
 
@@ -119,16 +121,70 @@ def read(path):
     return arrays, meta
 
 
-def load(path):
-    """(scene, sim, outputs, last_good) from a checkpoint: the Simulation continues bit for bit."""
+# the keys `sph run --resume DIR --set` may change: how far the run goes (everything else is the stored scene's)
+CONTINUE_KEYS = ("numerics.t_end", "numerics.max_steps")
+
+
+def refuse_other_keys(overrides):
+    """A SceneError naming the first key of `overrides` that is not one of CONTINUE_KEYS."""
+    from .scene import SceneError
+
+    for key in overrides:
+        if key not in CONTINUE_KEYS:
+            raise SceneError(f"--set {key}", *key.split(".", 1), "--resume continues the scene stored in the "
+                             f"checkpoint: --set may change only {' and '.join(CONTINUE_KEYS)} (to run it further), "
+                             "not this key")
+
+
+def continued_scene(meta, overrides):
+    """The checkpoint's scene with `overrides` of CONTINUE_KEYS ({"numerics.t_end": T, ...}): the run continued
+    to a later end time or past its max_steps, as an uninterrupted run with those values would have gone.
+    Where output.interval is 0 (t_end / 50) it keeps the first run's interval, so the outputs so far stay
+    (said on stderr). A t_end at or before the checkpoint's t is a SceneError naming it."""
+    from .run import output_times
+    from .scene import SceneError, scene_from_dict
+
+    s = meta["scene"]
+    data = copy.deepcopy(s["data"])
+    old_t_end = data["numerics"]["t_end"]
+    notes = []
+    if "numerics.t_end" in overrides and data["output"]["interval"] == 0:
+        data["output"]["interval"] = old_t_end / 50
+        notes.append(f"output.interval is 0 (t_end / 50): the continued run keeps the first run's "
+                     f"{old_t_end / 50:g} s, its outputs so far")
+    scene = scene_from_dict(data, overrides=overrides, name=s["path"])  # re-checked; a bad value names --set
+    t_end, tol = scene["numerics"]["t_end"], 1e-9 * max(1.0, scene["numerics"]["t_end"])
+    if t_end <= meta["t"] + tol:
+        raise SceneError("--set numerics.t_end", "numerics", "t_end", f"{t_end:g} s is not after the checkpoint's t = "
+                         f"{meta['t']:.6g} s (step {meta['steps']}): a continued run ends later")
+    if abs(meta["t"] - old_t_end) <= tol and not any(abs(t - old_t_end) <= tol for t in output_times(scene)):
+        notes.append(f"the checkpoint is at the first run's end, t = {old_t_end:g} s, whose last step landed there; "
+                     f"it is not an output time of the run to {t_end:g} s (output.interval = "
+                     f"{scene['output']['interval']:g} s), so the continued run keeps that row and differs from an "
+                     f"uninterrupted one from there")
+    for note in notes:
+        print(f"{scene.name}: note: {note}", file=sys.stderr)
+    return scene
+
+
+def load(path, overrides=None):
+    """(scene, sim, outputs, last_good) from a checkpoint: the Simulation continues bit for bit. `overrides`:
+    {"numerics.t_end": T, "numerics.max_steps": N} (CONTINUE_KEYS) to run it further (continued_scene)."""
     from .device import new_simulation
     from .scene import scene_from_dict
     from .state import Particles
 
+    if overrides:
+        refuse_other_keys(overrides)
     arrays, meta = read(path)
     s = meta["scene"]
-    scene = scene_from_dict(s["data"], name=s["path"])  # re-checked against the current defaults
-    scene.path, scene.overrides = s["path"], s["overrides"]
+    if overrides:
+        scene = continued_scene(meta, overrides)
+        scene.overrides = {**s["overrides"], **scene.overrides}
+    else:
+        scene = scene_from_dict(s["data"], name=s["path"])  # re-checked against the current defaults
+        scene.overrides = s["overrides"]
+    scene.path = s["path"]
     P = Particles(**{k: np.ascontiguousarray(arrays[f"P_{k}"]) for k in P_FIELDS})
     sim = new_simulation(scene, particles=P)
     for k in SIM_ARRAYS:

@@ -12,15 +12,18 @@ from pathlib import Path
 
 def _run(argv):
     from .device import new_simulation
-    from .scene import SceneError, load_scene
+    from .scene import SceneError, load_scene, parse_override
 
     ap = argparse.ArgumentParser(prog="sph run", description="Run one scene file (or resume a run).")
     ap.add_argument("scene", nargs="?", help="scene file (.toml); not with --resume")
     ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                    help="override any scene key (checked like the file)")
+                    help="override any scene key (checked like the file); with --resume only numerics.t_end and "
+                         "numerics.max_steps")
     ap.add_argument("--out", default=None, help="output folder (default out/<case>)")
     ap.add_argument("--resume", default=None, metavar="DIR",
-                    help="continue the run in DIR from DIR/checkpoint.npz, with the scene stored there")
+                    help="continue the run in DIR from DIR/checkpoint.npz, with the scene stored there; "
+                         "--set numerics.t_end=T runs it on to a later end time, --set numerics.max_steps=N past "
+                         "its step limit, as an uninterrupted run with them would go (no other key)")
     ap.add_argument("--quiet", action="store_true", help="no progress line")
     args = ap.parse_args(argv)
 
@@ -45,12 +48,14 @@ def _run(argv):
     if args.resume is not None:
         from .checkpoint import CheckpointError, load
 
-        if args.scene is not None or args.set:
-            return fail("--resume continues the scene stored in the checkpoint: give no scene file or --set")
+        if args.scene is not None:
+            return fail("--resume continues the scene stored in the checkpoint: give no scene file (--set only "
+                        "numerics.t_end or numerics.max_steps, to run it further)")
         if args.out is not None and Path(args.out).resolve() != Path(args.resume).resolve():
             return fail("--resume writes into its own folder; --out must be omitted or the same folder")
         try:
-            scene, sim, outputs, last_good = load(args.resume)
+            further = {f"{s}.{k}": v for s, k, v in (parse_override(o) for o in args.set)}  # checkpoint.CONTINUE_KEYS
+            scene, sim, outputs, last_good = load(args.resume, further)
             analysis = analysis_for(scene) if analysis_for else None
         except (CheckpointError, SceneError, ValueError) as e:
             return fail(e)
@@ -178,7 +183,7 @@ def main(argv=None):
             print(f"sph: error: unknown command {argv[0]!r}", file=sys.stderr)
         print("usage: sph {" + ",".join(COMMANDS) + "} ...\n"
               "  run SCENE.toml [--set section.key=value ...] [--out DIR]   run one scene\n"
-              "  run --resume DIR                                           continue a run from DIR/checkpoint.npz\n"
+              "  run --resume DIR [--set numerics.t_end=T]                  continue a run from DIR/checkpoint.npz\n"
               "  surface PARTICLES.vtp --out SURFACE.vtp [...]             free-surface mesh (histopyramid MC)\n"
               "  bench [--json FILE] [--device cuda]                        solver benchmarks (cuda: sph/cuda/bench.py)\n"
               "  foam SCENE.toml --resolution N                             the scene in OpenFOAM interFoam\n"

@@ -258,6 +258,19 @@ def clear_previous_run(out):
     return removed
 
 
+def remove_files_past(out, series):
+    """Before a resume: remove the particle and surface files that the checkpoint's `series` ({"particles": [(t,
+    name), ...], ...}) does not list, and last_good.vtp: written after the checkpoint, they are written again where
+    the resumed run reaches them (a run continued to a later t_end with files_every kept its first run's last file,
+    listed nowhere; one that ended unstable kept last_good.vtp after it ran on ok)."""
+    for sub, pattern in RUN_SERIES.items():
+        kept = {name for _, name in series.get(sub, [])}
+        for f in (out / sub).glob(pattern):
+            if f"{sub}/{f.name}" not in kept:
+                f.unlink()
+    (out / "last_good.vtp").unlink(missing_ok=True)
+
+
 def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=None, resume=None, probes=None):
     """Run a checked scene into out_dir; observers are objects with times() and observe(sim).
 
@@ -307,6 +320,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
                    "removed_temporaries": checkpoint.remove_stale_temporaries(out)}
         outputs, lg = resume
         series = {k: [tuple(e) for e in v] for k, v in outputs["series"].items()}
+        remove_files_past(out, series)
         diag = list(outputs["diagnostics"])
         if lg is not None:
             last_good.update(P=lg, t=outputs["last_good_t"])

@@ -225,7 +225,7 @@ CLI = [
      _with_analysis("taylor_couette"),
      ["analysis = \"taylor_couette\"", "obstacles"]),
     ("resume_without_checkpoint", lambda s, o: ["run", "--resume", str(o.parent)], ["no checkpoint"]),
-    ("resume_with_set", lambda s, o: ["run", "--resume", str(o.parent), "--set", "numerics.cfl=0.1"], ["give no scene file or --set"]),
+    ("resume_with_set", lambda s, o: ["run", "--resume", str(o.parent), "--set", "numerics.cfl=0.1"], ["--set numerics.cfl", "may change only numerics.t_end and numerics.max_steps"]),
     ("resolution_too_large", lambda s, o: ["run", str(s), "--set", "numerics.resolution=1e6", "--out", str(o)],
      ["[numerics] resolution", "lattice points", "GiB of memory", "GiB available"]),
     ("unknown_command", lambda s, o: ["frobnicate", str(s)], ["unknown command 'frobnicate'", "usage: sph"]),

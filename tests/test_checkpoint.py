@@ -167,3 +167,64 @@ def test_a_checkpoint_that_is_no_archive_says_so(tmp_path, capsys):
     assert main(["run", "--resume", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "not a checkpoint (.npz) archive" in err and "pickle" not in err
+
+
+def _same_run(ref, other):
+    """Two run folders hold the same outputs, bit for bit: tables, .pvd, every particle file by id."""
+    for name in ("diagnostics.csv", "series.csv", "particles.pvd"):
+        assert (ref / name).read_bytes() == (other / name).read_bytes(), name
+    names = sorted(p.name for p in (ref / "particles").iterdir())
+    assert names == sorted(p.name for p in (other / "particles").iterdir())
+    for n in names:
+        a, b = _particles(ref / "particles" / n), _particles(other / "particles" / n)
+        for k in a:
+            assert np.array_equal(a[k], b[k]), (n, k)
+
+
+def test_resume_to_a_later_t_end_is_the_uninterrupted_run(tmp_path, capsys):
+    """`sph run --resume DIR --set numerics.t_end=T` runs a finished run on to T (OpenFOAM's raised endTime): the
+    same outputs, diagnostics rows and particle files as a run to T, bit for bit; output.interval 0 keeps the first
+    run's t_end / 50; the first run's last particle file, which files_every leaves out of the run to T, goes."""
+    sets = ["numerics.resolution=10", "output.files_every=3", "output.checkpoint_every=40", "numerics.threads=1"]
+    args = [a for s in sets for a in ("--set", s)]
+    ref, cont = tmp_path / "ref", tmp_path / "cont"
+    assert main(["run", str(DAM), *args, "--set", "numerics.t_end=0.04", "--set", "output.interval=0.0004",
+                 "--out", str(ref), "--quiet"]) == 0
+    assert main(["run", str(DAM), *args, "--set", "numerics.t_end=0.02", "--set", "output.interval=0.0", "--out",
+                 str(cont), "--quiet"]) == 0
+    assert (cont / "particles" / "particles_0050.vtp").exists()  # the last output, not a 3rd one
+    capsys.readouterr()
+    assert main(["run", "--resume", str(cont), "--set", "numerics.t_end=0.04", "--quiet"]) == 0
+    assert "keeps the first run's 0.0004 s" in capsys.readouterr().err
+    _same_run(ref, cont)
+    s_ref, s_cont = (json.loads((d / "summary.json").read_text()) for d in (ref, cont))
+    assert (s_cont["steps"], s_cont["t"], s_cont["metrics"]) == (s_ref["steps"], s_ref["t"], s_ref["metrics"])
+    assert s_cont["overrides"]["numerics.t_end"] == 0.04 and s_cont["resumed"]["from_step"] > 0
+
+
+def test_resume_past_max_steps(tmp_path):
+    """A run stopped by numerics.max_steps goes on with --set numerics.max_steps=N: it ends as a run that had N."""
+    sets = [a for s in SETS[:3] + ["output.checkpoint_every=20", "numerics.t_end=0.02", "numerics.threads=1"]
+            for a in ("--set", s)]
+    ref, cont = tmp_path / "ref", tmp_path / "cont"
+    assert main(["run", str(DAM), *sets, "--out", str(ref), "--quiet"]) == 0
+    assert main(["run", str(DAM), *sets, "--set", "numerics.max_steps=50", "--out", str(cont), "--quiet"]) == 3
+    assert (cont / "last_good.vtp").exists()
+    assert main(["run", "--resume", str(cont), "--set", "numerics.max_steps=10000000", "--quiet"]) == 0
+    _same_run(ref, cont)
+    assert not (cont / "last_good.vtp").exists()  # the stopped run's; this one ended ok
+
+
+def test_resume_set_refuses_any_other_key(tmp_path, capsys):
+    """--resume with --set of a key other than numerics.t_end / max_steps, or a t_end not after the checkpoint:
+    exit 2 naming the key, the folder untouched."""
+    run_scene(load_scene(DAM, {"numerics.resolution": 10.0, "numerics.t_end": 0.004, "output.checkpoint_every": 2}),
+              tmp_path, progress=False)
+    before = {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*")}
+    for s, words in (("physics.c0=20.0", "--set physics.c0: [physics] c0: --resume continues the scene"),
+                     ("numerics.resolution=20", "may change only numerics.t_end and numerics.max_steps"),
+                     ("numerics.t_end=0.001", "not after the checkpoint's t"),
+                     ("numerics.t_end=-1.0", "--set numerics.t_end")):
+        assert main(["run", "--resume", str(tmp_path), "--set", s]) == 2, s
+        assert words in capsys.readouterr().err, s
+    assert {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*")} == before
