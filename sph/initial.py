@@ -62,14 +62,20 @@ def read_particle_file(path, dim, rows=False):
     if suffix == ".csv":
         import pandas as pd
 
-        try:
-            df = pd.read_csv(path)
+        try:  # "x, y, u, v" (a space after each comma, as cases/README writes the columns) reads as x, y, u, v
+            df = pd.read_csv(path, skipinitialspace=True)
         except Exception as e:  # pandas raises several kinds for a malformed file
             raise ValueError(f"{path}: not a readable CSV ({e})") from None
+        df.columns = [str(c).strip() for c in df.columns]
         need = list(AXES[:dim]) + list(VELOCITY[:dim])
         missing = [c for c in need if c not in df.columns]
         if missing:
-            raise ValueError(f"{path}: missing columns {missing}; expected {need} and optionally rho")
+            raise ValueError(f"{path}: missing columns {missing}; expected {need} and optionally rho, separated by "
+                             f"commas (its header reads {list(df.columns)})")
+        for c in need + [c for c in ("rho", "tag") if c in df.columns]:
+            if not pd.api.types.is_numeric_dtype(df[c]):
+                bad = int(np.flatnonzero(pd.to_numeric(df[c], errors="coerce").isna())[0])
+                raise ValueError(f"{path}: column {c!r} is not a number at row {bad} ({df[c].iloc[bad]!r})")
         pos = df[list(AXES[:dim])].to_numpy(np.float64).T
         vel = df[list(VELOCITY[:dim])].to_numpy(np.float64).T
         rho = df["rho"].to_numpy(np.float64) if "rho" in df.columns else None

@@ -6,6 +6,8 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
+
 from . import moving_obstacles
 
 FLUID_KEYS = {"box": {"kind", "min", "max", "velocity", "pressure"},
@@ -154,7 +156,39 @@ def _check_particle_file(data, file, err):
         if out.any():
             err("initial", "file", f"{path}: {int(out.sum())} particles outside the domain on axis {'xyz'[ax]} "
                 f"(first at row {int(rows[out.argmax()])})")
+    problem = _particle_spacing_problem(pos, rows, data["case"]["length_scale"] / data["numerics"]["resolution"])
+    if problem:
+        err("initial", "file", f"{path}: {problem}")
     return str(path)
+
+
+def _particle_spacing_problem(pos, rows, dx):
+    """Why a file's particles (dim, n) do not fit the volume dx^dim each is given, or "": two at one point (within
+    1e-6 dx), or packed closer than dx: a median count of neighbours within 2 dx over 1.5 times the lattice's (a
+    file of a finer resolution: each particle's mass too large by (dx / spacing)^dim; a file at half the spacing
+    made a tank at rest go unstable at step 53 with a pairing note). A run's own file after a dam break's impact:
+    0.74 dx to its nearest neighbour (median), 1.0 times the lattice's count. Sparser files pass (spray)."""
+    n, dim = pos.shape[1], pos.shape[0]
+    if n < 2:
+        return ""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(pos.T)
+    d, j = tree.query(pos.T, k=2)
+    same = np.flatnonzero(d[:, 1] <= 1e-6 * dx)
+    if same.size:
+        k = same[0]
+        other = j[k, 0] if j[k, 1] == k else j[k, 1]  # two at one point: either may come first
+        return (f"{same.size} particles lie on another one (first at rows {int(rows[k])} and {int(rows[other])}): "
+                "two particles at one point")
+    lattice = 13 if dim == 2 else 33  # lattice points within 2 dx of one, itself included
+    dense = np.median(tree.query_ball_point(pos.T, 2.0 * dx, return_length=True)) / lattice
+    spacing = np.median(d[:, 1])
+    if dense > 1.5:
+        return (f"its particles are {dense:.2f} times as dense as a lattice of dx = {dx:g} m (case.length_scale / "
+                f"numerics.resolution), {spacing / dx:.2f} dx from their nearest neighbour (median), and each is "
+                f"given the volume dx^{dim}: set numerics.resolution so that dx is the file's spacing")
+    return ""
 
 
 def _check_polar(b, key, dim, err):

@@ -88,6 +88,18 @@ def _refuse_overlap(fp, block_pts, dx, path):
                          f"particles of the geometry.fluid blocks; give that fluid by the file or by blocks, not both")
 
 
+def _refuse_in_obstacles(fp, rows, obstacles, path):
+    """initial.file: refused where a file particle lies on an obstacle's wall side (inside its shape; outside it
+    with inside = false), where blocks place no fluid: it would start inside the wall, on its particles."""
+    for i, b in enumerate(obstacles):
+        solid = (ring_packing.in_ring_obstacle(fp, [b]) if ring_packing.is_rings(b)
+                 else _inside_block(fp, b) == b.get("inside", True))
+        if solid.any():
+            raise ValueError(f"[initial] file: {int(solid.sum())} of the {fp.shape[1]} particles of {path} lie in "
+                             f"geometry.obstacles[{i}] ({b['kind']}; first at row {int(rows[solid.argmax()])}), "
+                             "inside its wall: leave them out of the file")
+
+
 def _inside_block(pts, block):
     if block["kind"] == "box":
         lo, hi = np.array(block["min"])[:, None], np.array(block["max"])[:, None]
@@ -348,8 +360,9 @@ def build_particles(scene):
                                             -np.sign(gvec[gvec != 0][0]), dx)
     vol = np.full(pts.shape[1], dx**dim)
     if scene["initial"]["file"]:  # fluid particles from a file (checked by the scene), volume dx^dim each
-        fp, fv, frho = read_particle_file(scene["initial"]["file"], dim)
+        fp, fv, frho, rows = read_particle_file(scene["initial"]["file"], dim, rows=True)
         _refuse_overlap(fp, np.concatenate([pts[:, is_fluid]] + ring_pts, axis=1), dx, scene["initial"]["file"])
+        _refuse_in_obstacles(fp, rows, g["obstacles"], scene["initial"]["file"])
         ring_pts.append(fp)
         ring_vol.append(np.full(fp.shape[1], dx**dim))
         ring_vel.append(fv)

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sph.scene import scene_from_dict
+from sph.scene import load_scene, scene_from_dict
 from sph.state import build_particles
 
 TGV = {"case": {"name": "tgv", "dim": 2, "length_scale": 1.0},
@@ -152,7 +152,28 @@ BAD = [
     # the file's particles on top of a block's (the lattice point (0.05, 0.05) is the block's too)
     ("overlaps_a_block", 'file = "p.csv"\n[[geometry.fluid]]\nkind = "box"\nmin = [0.0, 0.0]\nmax = [0.5, 0.5]\n',
      "x,y,u,v\n0.05,0.05,0.0,0.0\n0.8,0.8,0.0,0.0\n", ["[initial] file", "1 of the 2 particles", "not both"]),
+    # a helper's probe: each of these ran (exit 0, or went unstable with a pairing note) or gave a pathless message
+    ("not_a_number", 'file = "p.csv"\n', "x,y,u,v,rho\n0.1,0.1,0.0,0.0,abc\n",
+     ["[initial] file", "p.csv: column 'rho' is not a number at row 0"]),
+    ("semicolons", 'file = "p.csv"\n', "x;y;u;v\n0.1;0.1;0.0;0.0\n", ["separated by commas", "header reads ['x;y;u;v']"]),
+    ("two_at_one_point", 'file = "p.csv"\n', "x,y,u,v\n0.1,0.1,0.0,0.0\n0.3,0.3,0.0,0.0\n0.1,0.1,0.0,0.0\n",
+     ["[initial] file", "2 particles lie on another one (first at rows 0 and 2)"]),
+    ("finer_than_dx", 'file = "p.csv"\n', "x,y,u,v\n" + "".join(f"{0.3 + 0.025 * i},{0.3 + 0.025 * j},0.0,0.0\n"
+                                                              for i in range(12) for j in range(12)),
+     ["[initial] file", "times as dense as a lattice of dx = 0.1 m", "numerics.resolution"]),
+    ("in_an_obstacle", 'file = "p.csv"\n[[geometry.obstacles]]\nkind = "box"\nmin = [0.4, 0.4]\nmax = [0.6, 0.6]\n',
+     "x,y,u,v\n0.1,0.1,0.0,0.0\n0.45,0.55,0.0,0.0\n", ["[initial] file", "1 of the 2 particles", "obstacles[0]",
+                                                         "row 1"]),
 ]
+
+
+def test_particle_file_header_with_spaces(tmp_path):
+    """"x, y, u, v" (cases/README's own spelling of the columns) reads as x, y, u, v (was: missing columns)."""
+    (tmp_path / "p.csv").write_text("x, y, u, v\n0.15, 0.25, 1.0, 0.0\n0.75, 0.25, 0.0, 0.0\n")
+    (tmp_path / "scene.toml").write_text(SCENE + 'file = "p.csv"\n')
+    P = build_particles(load_scene(tmp_path / "scene.toml"))
+    f = P.fl > 0
+    assert P.n_fluid == 2 and np.allclose(np.sort(P.pos[0, f]), [0.15, 0.75]) and P.vel[0, f].max() == 1.0
 
 
 @pytest.mark.parametrize("name,initial,csv,words", BAD, ids=[b[0] for b in BAD])
