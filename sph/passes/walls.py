@@ -139,7 +139,11 @@ def _wall_particle(pos, vel, rho, p, prr, irho, fl, fstart, lo, cell, ncell, xre
                         svz += vel[2, j] * wq
     if sw > 0.0:
         pw = spw
-        if GRAVITY:
+        if GRAVITY or BODY:  # (g - a_w) . sum rho_f r_wf W with g the fluid's whole body acceleration (walls at rest)
+            if BODY:
+                if not GRAVITY:
+                    gx, gy, gz = 0.0, 0.0, 0.0
+                gx, gy, gz = gx + prm[I_F], gy + prm[I_F + 1], gz + prm[I_F + 2]
             pw += gx * srx + gy * sry + gz * srz
         pw = adami_2012(pw, sw, prm[I_PB])
         p[w] = pw
