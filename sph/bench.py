@@ -305,6 +305,7 @@ def main(argv=None):
                                            n_3d=bench_flow.N_3D[:2] if a.quick else bench_flow.N_3D,
                                            blocks=3 if a.quick else 5)}
     steps["flow"] = bench_flow.flow(resolution=40.0 if a.quick else 160.0)
+    steps["small_flow"] = bench_flow.small_flow()
     if a.steps_only:
         if a.json:
             from .io import write_json

@@ -11,6 +11,7 @@
   sets it for the runs past the impact (without it a/dx = 160 stops at t = 0.235 s on the density guard
   rail, measured), timed per window of simulated time (collapse, surge, impact), with run() as `sph run`
   takes it; --quick: a/dx = 40. Rates are given per fluid particle and per particle (fluid + wall).
+- small_flow: the same at a/dx = 20 (1,658 particles), on 1 and on 2 threads as set, alternated.
 Each figure is the median of `blocks` blocks of timed steps after a warm-up.
 """
 import math
@@ -100,15 +101,16 @@ def scaling(n_2d=N_2D, n_3d=N_3D, threads=(1, 2), blocks=5, log=print):
     return {"rows": rows, "fits": fits}
 
 
-def flow(resolution=160.0, windows=WINDOWS, threads=2, log=print):
+def flow(resolution=160.0, windows=WINDOWS, threads=2, log=print, as_set=False):
     """The dam break through the impact: fluid particle-steps per second in each window of simulated
     time and over the whole run, steps and sorts per window; `threads` available, of which the run uses
     as many as `sph run` would (sph.threads.threads_for: one below 10k particles with TBB, 20k with GNU
-    OpenMP)."""
+    OpenMP), or all of them with as_set."""
     scene = load_scene(DAM, {"numerics.resolution": resolution, "numerics.t_end": windows[-1],
                              "physics.delta_eta": 0.1})  # as dam_break_2d_long (module docstring)
     sim = Simulation(scene)
-    used = threads_for(sim.P.n, min(threads, numba.config.NUMBA_NUM_THREADS))
+    threads = min(threads, numba.config.NUMBA_NUM_THREADS)
+    used = threads if as_set else threads_for(sim.P.n, threads)
     numba.set_num_threads(used)
     sim.initialise()
     marks = []
@@ -142,3 +144,24 @@ def flow(resolution=160.0, windows=WINDOWS, threads=2, log=print):
     if stopped:
         log(f"  dam break a/dx={resolution:g}: STOPPED before t = {windows[-1]:g} s: {stopped}")
     return out
+
+
+def small_flow(resolution=20.0, threads=(1, 2), repeats=2, log=print):
+    """The dam break at a/dx = 20 (800 fluid + 858 wall particles: issue 16's small case) through the impact on
+    each thread count as set (not sph.threads.threads_for, which puts it on one), the counts alternated
+    `repeats` times: {threads: the runs' flow() results}, and a line each with the median rate per particle
+    (fluid + wall, as the issue counts them) and per fluid particle."""
+    runs = {th: [] for th in threads if th <= numba.config.NUMBA_NUM_THREADS}
+    for _ in range(repeats):
+        for th in runs:
+            runs[th].append(flow(resolution, threads=th, log=lambda s: None, as_set=True))
+    for th, rs in runs.items():
+        r = rs[0]
+        for x in rs:
+            if x["stopped"]:
+                log(f"  dam break a/dx={resolution:g} on {th} thread(s): STOPPED: {x['stopped']}")
+        log(f"  dam break a/dx={resolution:g}, {r['n_fluid']} fluid + {r['n_wall']} wall, {th} thread(s) set: "
+            f"{statistics.median(x['rate_all'] for x in rs) / 1e6:.2f} M particle-steps/s with walls "
+            f"({statistics.median(x['rate'] for x in rs) / 1e6:.2f} M fluid), median of {len(rs)} runs of "
+            f"t = 0-{WINDOWS[-1]:g} s ({r['steps']} steps)")
+    return runs

@@ -192,3 +192,25 @@ def test_a_run_with_a_thread_trial_gives_the_numbers_of_one_thread(monkeypatch, 
     assert one["threads"] == 1 and one["threads_trial_ms_per_step"] == {}
     pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "auto" / "diagnostics.csv"),
                                   pd.read_csv(tmp_path / "one" / "diagnostics.csv"), check_exact=True)
+
+
+def test_the_small_flow_bench_runs_each_thread_count_to_the_same_state():
+    """sph.bench_flow.small_flow (sph bench's issue-16 line) runs the dam break on each thread count as set, not
+    as threads_for would put it: on 1 and 2 threads the same steps to the same time, and a line of rates each."""
+    import numba
+    import pytest
+
+    from sph.bench_flow import small_flow
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one Numba thread on this machine")
+    old = numba.get_num_threads()
+    lines = []
+    try:
+        runs = small_flow(resolution=8.0, repeats=1, log=lines.append)
+    finally:
+        numba.set_num_threads(old)
+    one, two = runs[1][0], runs[2][0]
+    assert one["threads_used"] == 1 and two["threads_used"] == 2
+    assert one["stopped"] is None and one["steps"] == two["steps"] > 0
+    assert len(lines) == 2 and all("M particle-steps/s with walls" in s for s in lines)
