@@ -139,7 +139,8 @@ def _wall_particle(pos, vel, rho, p, prr, irho, fl, fstart, lo, cell, ncell, xre
                         svz += vel[2, j] * wq
     if sw > 0.0:
         pw = spw
-        if GRAVITY or BODY:  # (g - a_w) . sum rho_f r_wf W with g the fluid's whole body acceleration (walls at rest)
+        # (g - a_w) . sum rho_f r_wf W, g the fluid's whole body acceleration (a_w = 0: wall particles do not move)
+        if GRAVITY or BODY:
             if BODY:
                 if not GRAVITY:
                     gx, gy, gz = 0.0, 0.0, 0.0
