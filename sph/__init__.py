@@ -45,7 +45,7 @@ elif os.environ["NUMBA_THREADING_LAYER"] in TBB_FIRST:
     TBB_LOADED = _load_tbb()
 
 # With GNU OpenMP (NUMBA_THREADING_LAYER=omp, or no TBB): a short spin: a thread that finishes a parallel region
-# waits actively for 1000 spins (~50 us) before it sleeps. A step launches ~8 parallel regions back to back;
+# waits actively for 1000 spins (~50 us) before it sleeps. A Verlet step launches 6 parallel regions back to back;
 # on this kind of 2-core VM waking a sleeping thread takes ~70 us (OMP_WAIT_POLICY=passive) and the workqueue
 # layer ~150 us per launch, ~1 ms per step of a 9 ms step, while an unbounded spin (libgomp's default 300000 spins,
 # OMP_WAIT_POLICY=active) takes a shared core from other work. GNU OpenMP is not fork-safe: process

@@ -1,7 +1,8 @@
 """How many Numba threads a run uses when the scene leaves it to the solver (numerics.threads = 0).
 
 A parallel region costs a fixed ~10-70 us to wake the other thread on this kind of 2-core VM
-(sph/__init__.py), and a step has ~10 of them, so a small run is faster on one thread, and two small
+(sph/__init__.py), and a Verlet step has 6 of them (11 before session 25, when np.zeros and array expressions in
+the guard rails' reductions were regions of their own), so a small run is faster on one thread, and two small
 runs of a sweep then use the two cores. A run of n particles (fluid + wall) uses
 min(available, 1 + n // PARALLEL_MIN_PARTICLES) threads: one below the threshold, where two threads
 start to pay. Measured on this host idle (issue 16, dam_break_2d, Python loop): 2 threads slower than 1
