@@ -49,6 +49,44 @@ def taylor_green(scene, pos):
     return vel, p
 
 
+def _read_vtp(path):
+    """The PolyData of a .vtp file; ValueError, in one line, where VTK's reader fails on it (its errors, ~25
+    logged lines for a CSV renamed .vtp, collected instead of printed: sph.surface.cli reads so)."""
+    import logging
+    import warnings
+
+    import pyvista as pv
+    import vtk
+
+    sink = vtk.vtkStringOutputWindow()
+    previous = vtk.vtkOutputWindow.GetInstance()
+    vtk.vtkOutputWindow.SetInstance(sink)
+    verbosity = vtk.vtkLogger.GetCurrentVerbosityCutoff()
+    vtk.vtkLogger.SetStderrVerbosity(vtk.vtkLogger.VERBOSITY_OFF)  # VTK's own log of the errors, on stderr
+    logging.disable(logging.CRITICAL)  # pyvista logs the same errors again
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            mesh = pv.read(path)
+    except Exception as e:  # VTK's reader errors
+        raise ValueError(f"{path}: not a readable VTP file ({e})") from None
+    finally:
+        logging.disable(logging.NOTSET)
+        vtk.vtkLogger.SetStderrVerbosity(verbosity)
+        vtk.vtkOutputWindow.SetInstance(previous)
+    if "error" in sink.GetOutput().lower() or any("error" in str(w.message).lower() for w in caught):
+        raise ValueError(f"{path}: not a readable VTP file (VTK's XML PolyData reader failed on it)")
+    return mesh
+
+
+def _point_array(mesh, name, path):
+    """Point data `name` of a VTP as float64; ValueError naming the file and the array where it is not numbers."""
+    a = np.asarray(mesh.point_data[name])
+    if not (np.issubdtype(a.dtype, np.number) or a.dtype == bool):
+        raise ValueError(f"{path}: point data {name!r} is not numbers ({a.dtype})")
+    return a.astype(np.float64)
+
+
 def read_particle_file(path, dim, rows=False):
     """(pos (dim, n), vel (dim, n), rho (n,) or None) from a CSV (columns x, y(, z), u, v(, w)[, rho]) or a
     VTP (points; point data "velocity" or "vel" with dim or 3 components; optional "rho"), of its fluid
@@ -81,21 +119,23 @@ def read_particle_file(path, dim, rows=False):
         rho = df["rho"].to_numpy(np.float64) if "rho" in df.columns else None
         tag = df["tag"].to_numpy() if "tag" in df.columns else None
     elif suffix == ".vtp":
-        import pyvista as pv
-
-        try:
-            mesh = pv.read(path)
-        except Exception as e:  # VTK's reader errors
-            raise ValueError(f"{path}: not a readable VTP file ({e})") from None
+        mesh = _read_vtp(path)
         name = next((n for n in ("velocity", "vel") if n in mesh.point_data), None)
         if name is None:
             raise ValueError(f"{path}: no point data 'velocity' (or 'vel'); has {list(mesh.point_data)}")
-        pos = np.asarray(mesh.points, dtype=np.float64).T[:dim]
-        vel = np.asarray(mesh.point_data[name], dtype=np.float64).reshape(mesh.n_points, -1).T[:dim]
+        pos = np.asarray(mesh.points, dtype=np.float64).T
+        if dim == 2 and np.ptp(pos[2]) > 0:  # a 3D file flattened onto z = 0 would pile its columns up
+            raise ValueError(f"{path}: its points' z spans [{pos[2].min():g}, {pos[2].max():g}]: a 2D scene takes "
+                             "points on one plane z = const (a 2D run's own files lie on z = 0)")
+        pos = pos[:dim]
+        vel = _point_array(mesh, name, path).reshape(mesh.n_points, -1).T[:dim]
         if vel.shape[0] < dim:
             raise ValueError(f"{path}: point data {name!r} has {vel.shape[0]} components, need {dim}")
-        rho = np.asarray(mesh.point_data["rho"], dtype=np.float64) if "rho" in mesh.point_data else None
-        tag = np.asarray(mesh.point_data["tag"]) if "tag" in mesh.point_data else None
+        rho = _point_array(mesh, "rho", path) if "rho" in mesh.point_data else None
+        if rho is not None and rho.ndim > 1 and rho.shape[1] != 1:
+            raise ValueError(f"{path}: point data 'rho' has {rho.shape[1]} components, need 1")
+        rho = rho.ravel() if rho is not None else None
+        tag = _point_array(mesh, "tag", path).ravel() if "tag" in mesh.point_data else None
     else:
         raise ValueError(f"{path}: expected a .csv or .vtp file")
     if pos.shape[1] == 0:

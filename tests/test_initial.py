@@ -227,3 +227,59 @@ def test_taylor_green_analysis_reads_the_amplitude():
     m = taylor_green_metrics(pd.DataFrame({"t": t, "amplitude": 0.5 * np.exp(-rate * t), "umax": np.exp(-rate * t),
                                            "ekin": np.exp(-2 * rate * t)}), nu, k)
     assert max(abs(m[f"m_decay_{q}_rel_err"]) for q in ("amplitude", "umax", "ekin")) < 1e-12
+
+
+def _vtp(path, n=2, z=None, **arrays):
+    """A VTP file of n points at (0.15 + 0.2 k, 0.25(, z_k)) with the given point data."""
+    import pyvista as pv
+
+    pts = np.zeros((n, 3))
+    pts[:, 0], pts[:, 1] = 0.15 + 0.2 * np.arange(n), 0.25
+    if z is not None:
+        pts[:, 2] = z
+    mesh = pv.PolyData(pts)
+    for name, a in arrays.items():
+        mesh.point_data[name] = a
+    mesh.save(path)
+
+
+# a helper's probe of a user's own VTP files: each gave numpy's words without the file or the array, or ran
+BAD_VTP = [
+    ("rho_with_3_components", dict(velocity=np.zeros((2, 3)), rho=np.full((2, 3), 1000.0)),
+     ["p.vtp: point data 'rho' has 3 components, need 1"]),
+    ("velocity_not_numbers", dict(velocity=np.array(["a", "b"])), ["p.vtp: point data 'velocity' is not numbers"]),
+    ("tag_not_numbers", dict(velocity=np.zeros((2, 3)), tag=np.array(["fluid", "wall"])),
+     ["p.vtp: point data 'tag' is not numbers"]),
+    ("points_off_the_plane", dict(velocity=np.zeros((2, 3)), z=[0.0, 0.3]),
+     ["p.vtp: its points' z spans [0, 0.3]", "a 2D scene"]),
+]
+
+
+@pytest.mark.parametrize("name,arrays,words", BAD_VTP, ids=[b[0] for b in BAD_VTP])
+def test_bad_initial_vtp(name, arrays, words, tmp_path, rejected):
+    _vtp(tmp_path / "p.vtp", **arrays)
+    (tmp_path / "scene.toml").write_text(SCENE + 'file = "p.vtp"\n')
+    out = tmp_path / "out"
+    rejected(["run", str(tmp_path / "scene.toml"), "--out", str(out), "--quiet"], out, ["[initial] file"] + words)
+
+
+def test_initial_vtp_that_is_no_vtp_is_one_line(tmp_path, capfd):
+    """A file named .vtp that VTK's reader cannot parse (a CSV renamed): one line saying so (was VTK's ~25
+    logged lines, then 'no point data velocity', as if the file were read), exit 2, nothing written."""
+    from sph.cli import main
+
+    (tmp_path / "p.vtp").write_text("x,y,u,v\n0.15,0.25,0.0,0.0\n")
+    (tmp_path / "scene.toml").write_text(SCENE + 'file = "p.vtp"\n')
+    out = tmp_path / "out"
+    assert main(["run", str(tmp_path / "scene.toml"), "--out", str(out), "--quiet"]) == 2
+    err = capfd.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    assert "p.vtp: not a readable VTP file" in err and not out.exists()
+
+
+def test_initial_vtp_on_a_plane_of_its_own(tmp_path):
+    """A 2D scene takes a VTP whose points all lie at one z (a slice saved at z = 0.5): its x, y."""
+    _vtp(tmp_path / "p.vtp", velocity=np.ones((2, 3)), z=[0.5, 0.5])
+    (tmp_path / "scene.toml").write_text(SCENE + 'file = "p.vtp"\n')
+    P = build_particles(load_scene(tmp_path / "scene.toml"))
+    assert P.n_fluid == 2 and np.allclose(np.sort(P.pos[0, P.fl > 0]), [0.15, 0.35])
