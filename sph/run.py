@@ -141,12 +141,15 @@ def summation_start_note(scene):
 
 def unused_settings_note(scene):
     """A line naming settings that the scene's models do not read (their value has no effect: a new user's
-    `viscosity_correction` with Mueller's viscosity gave results equal to the bit), else ""."""
+    `viscosity_correction` with Mueller's viscosity gave results equal to the bit; a helper's probe: a cavity's
+    density_diffusion with summation density, the same), else ""."""
     ph = scene["physics"]
     unused = []
     if ph["viscosity_correction"] != "none" and ph["viscosity"] != "morris_1997":
         unused.append(f"physics.viscosity_correction (acts on viscosity = \"morris_1997\" only, not "
                       f"{ph['viscosity']!r})")
+    if ph["density_diffusion"] != "none" and ph["density"] != "continuity":  # a term of d rho/dt (sph.models)
+        unused.append(f"physics.density_diffusion (acts on density = \"continuity\" only, not {ph['density']!r})")
     if ph["surface_offset"] != 0.0 and ph["surface_tension"] != "csf_lsq_balanced":
         unused.append(f"physics.surface_offset (acts on surface_tension = \"csf_lsq_balanced\" only, not "
                       f"{ph['surface_tension']!r})")

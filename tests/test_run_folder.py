@@ -244,6 +244,12 @@ def test_settings_the_models_do_not_read_are_named():
     d["fluid"] = {"nu": 1e-6}
     note = unused_settings_note(scene_from_dict(d, name="folder_tank"))
     assert "physics.viscosity_correction" in note and "'mueller_2003'" in note and "physics.surface_offset" in note
+    # density diffusion acts on the continuity equation only (sph.models: only_if): with summation density a
+    # helper's cavity under fourtakas_2019 at delta = 0.5 was the run without it, bit for bit, and said nothing
+    d = json.loads(json.dumps(TANK))
+    d["physics"].update(density="summation", density_diffusion="fourtakas_2019")
+    note = unused_settings_note(scene_from_dict(d, name="folder_tank"))
+    assert "physics.density_diffusion (acts on density = \"continuity\" only, not 'summation')" in note
 
 
 def test_a_folder_without_an_earlier_run_keeps_its_files(tmp_path):
