@@ -157,15 +157,20 @@ def unused_settings_note(scene):
 
 
 def moving_wall_viscosity_note(scene):
-    """A line for artificial viscosity beside a moving wall face: its pairs, nonlinear in v_ij, see the wall's
-    particles at rest (cases/README: wall_velocity), a drag on the fluid along the face. Else ""."""
+    """A line for artificial viscosity beside a moving wall face or moving obstacle: its pairs, nonlinear in v_ij,
+    see the wall's particles at rest (cases/README: wall_velocity), a drag on the fluid along the wall (a
+    helper's probe: a disc rotating in a tank, its first ring of fluid at 0.88 Omega R with alpha = 0, 0.77 with
+    0.5, and no note). Else ""."""
+    from .moving_obstacles import is_moving
+
     faces = sorted(scene["geometry"]["wall_velocity"])
+    faces += [f"obstacles[{i}]" for i, b in enumerate(scene["geometry"]["obstacles"]) if is_moving(b)]
     alpha = scene["physics"]["artificial_viscosity"]
     if not faces or alpha == 0:
         return ""
-    return (f"{scene.name}: note: physics.artificial_viscosity = {alpha:g} beside the moving wall face "
-            f"{', '.join(faces)}: its pairs see that wall at rest, a drag on the fluid along it; keep it 0 beside a "
-            "moving wall (cases/README: wall_velocity)")
+    return (f"{scene.name}: note: physics.artificial_viscosity = {alpha:g} beside the moving wall "
+            f"{'face ' if scene['geometry']['wall_velocity'] else ''}{', '.join(faces)}: its pairs see that wall at "
+            "rest, a drag on the fluid along it; keep it 0 beside a moving wall (cases/README: wall_velocity)")
 
 
 def still_water_note(scene):

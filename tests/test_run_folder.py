@@ -388,6 +388,12 @@ def test_artificial_viscosity_beside_a_moving_wall_is_said():
     assert "artificial_viscosity = 0.02 beside the moving wall face y+" in note
     d["physics"]["artificial_viscosity"] = 0.0
     assert moving_wall_viscosity_note(scene_from_dict(d, name="folder_tank")) == ""
+    # a moving obstacle's wall too (a helper's probe: a rotating disc with alpha = 0.5, no note)
+    d = json.loads(json.dumps(TANK))
+    d["geometry"]["obstacles"] = [{"kind": "ellipse", "center": [0.1, 0.05], "semi_axes": [0.02, 0.02],
+                                   "angular_velocity": 10.0}]
+    note = moving_wall_viscosity_note(scene_from_dict(d, name="folder_tank"))
+    assert "artificial_viscosity = 0.02 beside the moving wall obstacles[0]" in note
 
 
 def test_still_water_around_an_obstacle_is_said():
