@@ -141,7 +141,7 @@ def continued_scene(meta, overrides):
     to a later end time or past its max_steps, as an uninterrupted run with those values would have gone.
     Where output.interval is 0 (t_end / 50) it keeps the first run's interval, so the outputs so far stay
     (said on stderr). A t_end at or before the checkpoint's t is a SceneError naming it."""
-    from .run import output_times
+    from .timestep import output_times
     from .scene import SceneError, scene_from_dict
 
     s = meta["scene"]

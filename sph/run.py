@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from . import checkpoint, io
+from .timestep import output_times  # noqa: F401 (validation.cases and the tests import it from here)
 from .probes import Probes
 from .scheme import is_compiled
 from .state import wall_offsets
@@ -202,16 +203,6 @@ def wall_suction_hint(scene, sim, info):
     return (f"{scene.name}: note: the particle's pressure was {sim.P.p[k]:.4g} Pa: a particle in tension is drawn "
             "into a wall by its pairs with the wall's particles; physics.wall_suction = \"none\" counts its pressure "
             "as p_background there (cases/README: wall_suction)")
-
-
-def output_times(scene):
-    """0, interval, 2 interval, ... up to t_end, and t_end; each k interval to 15 significant digits, so that 3 x 0.05
-    is 0.15, not 0.15000000000000002 (what diagnostics.csv, probes.csv and the analyses' tables then said)."""
-    t_end = scene["numerics"]["t_end"]
-    dt = scene["output"]["interval"] or t_end / 50
-    n = int(math.floor(t_end / dt + 1e-9))
-    times = [float(f"{k * dt:.15g}") for k in range(n + 1)]
-    return times + ([t_end] if times[-1] < t_end - 1e-12 else [])
 
 
 def merge_times(a, b, tol):

@@ -70,3 +70,13 @@ def time_step(scene, umax, amax):
     """(dt, name of the limiting criterion)."""
     dt, code = adaptive_dt(umax, amax, dt_constants(scene))
     return dt, LIMITS[code]
+
+
+def output_times(scene):
+    """0, interval, 2 interval, ... up to t_end, and t_end; each k interval to 15 significant digits, so that 3 x 0.05
+    is 0.15, not 0.15000000000000002 (what diagnostics.csv, probes.csv and the analyses' tables then said)."""
+    t_end = scene["numerics"]["t_end"]
+    dt = scene["output"]["interval"] or t_end / 50
+    n = int(math.floor(t_end / dt + 1e-9))
+    times = [float(f"{k * dt:.15g}") for k in range(n + 1)]
+    return times + ([t_end] if times[-1] < t_end - 1e-12 else [])
