@@ -41,13 +41,23 @@ def site_size(folder: Path) -> tuple[int, int]:
     return len(files), sum(p.stat().st_size for p in files)
 
 
-def prepare_out(out_dir: Path) -> Path:
-    """A fresh temporary sibling of out_dir; refuses an out_dir that holds anything but a report."""
+def check_out(out_dir: Path) -> None:
+    """Raise ReportInputError when out_dir cannot take a report: a file, or a folder that holds anything but a
+    report (`sph validate` asks before its runs: it found out after them, with a traceback)."""
+    out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise ReportInputError(f"output path exists and is not a folder: {out_dir}")
     if out_dir.is_dir() and any(out_dir.iterdir()) and not (out_dir / MARKER).exists():
         raise ReportInputError(f"refusing to replace {out_dir}: it is not empty and was not written by "
                                f"`sph report` (no {MARKER} file)")
+    above = next((p for p in out_dir.parents if p.exists()), None)
+    if above is not None and not above.is_dir():
+        raise ReportInputError(f"cannot create {out_dir}: {above} is not a folder")
+
+
+def prepare_out(out_dir: Path) -> Path:
+    """A fresh temporary sibling of out_dir; refuses an out_dir that holds anything but a report."""
+    check_out(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=out_dir.parent))
     tmp.chmod(0o755)  # mkdtemp makes it private; the site is meant to be shared

@@ -167,15 +167,46 @@ def append_rows(rows, table=TABLE):
     return n_new
 
 
+def output_problem(table, report):
+    """Why the sweep could not write its results table or its report there ("" when it can): asked before any
+    run (a folder given as --table, or a file as --report, was a traceback after every run, the table appended
+    and no report)."""
+    from reports.site import check_out
+    from reports.table import ReportInputError
+
+    table = Path(table)
+    if table.is_dir():
+        return f"--table {table} is a folder; give the table's file (e.g. {table / 'results.parquet'})"
+    above = next((p for p in table.parents if p.exists()), None)
+    if above is not None and not above.is_dir():
+        return f"--table {table}: cannot create it, {above} is not a folder"
+    if table.exists():
+        try:
+            cols = pd.read_parquet(table).columns
+        except Exception as e:  # noqa: BLE001  pyarrow's errors, an unreadable file
+            return f"--table {table} is not a results table ({type(e).__name__}: {e})"
+        missing = [c for c in ("run_key", "timestamp") if c not in cols]
+        if missing:
+            return f"--table {table} is not a results table (no column {', '.join(missing)})"
+    try:
+        check_out(Path(report))
+    except ReportInputError as e:
+        return f"--report: {e}"
+    return ""
+
+
 def main_validate(argv=None):
     ap = argparse.ArgumentParser(prog="sph validate", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true",
                     help="every case at its quick resolutions (one or two; <= 15 min on 2 cores)")
     ap.add_argument("--cases", nargs="*", default=None, help="only these cases")
-    ap.add_argument("--jobs", type=int, default=max(1, (os.cpu_count() or 2) // 1), help="parallel runs")
+    ap.add_argument("--jobs", type=int, default=max(1, (os.cpu_count() or 2) // 1),
+                    help="parallel runs (default: the machine's cores)")
     ap.add_argument("--no-foam", action="store_true", help="skip interFoam runs")
-    ap.add_argument("--table", default=str(TABLE))
-    ap.add_argument("--report", default=str(REPO / "reports" / "site"))
+    ap.add_argument("--table", default=str(TABLE), help="results table (Parquet) the rows are added to "
+                    "(default: results/results.parquet)")
+    ap.add_argument("--report", default=str(REPO / "reports" / "site"), help="report folder, replaced as a whole "
+                    "(default: reports/site)")
     ap.add_argument("--no-stability", action="store_true", help="skip the stability maps")
     ap.add_argument("--scheduler", default=None, help="Dask scheduler address (see validation.distributed)")
     ap.add_argument("--out-root", default=None, help="with --scheduler: runs folder on the workers (a shared path)")
@@ -185,12 +216,27 @@ def main_validate(argv=None):
         print(f"sph validate: error: --cases names no case; expected some of {sorted(known)}", file=sys.stderr)
         return 2
     if args.cases:
+        args.cases = list(dict.fromkeys(args.cases))  # a name given twice: its runs once (an unplanned case ran twice)
         bad = [c for c in args.cases if c not in known]
         if bad:
-            print(f"sph validate: error: unknown case {bad[0]!r}; expected some of {sorted(known)}", file=sys.stderr)
+            hint = ""
+            if bad[0].endswith(".toml"):  # a scene file's path: --cases takes the names of cases/*.toml
+                stem = Path(bad[0]).stem
+                hint = (f" (--cases takes case names: {stem})" if stem in known else
+                        " (--cases takes the names of cases/*.toml: put the scene and its gates file in cases/)")
+            print(f"sph validate: error: unknown case {bad[0]!r}{hint}; expected some of {sorted(known)}",
+                  file=sys.stderr)
             return 2
     if args.jobs < 1:
         print("sph validate: error: --jobs must be >= 1", file=sys.stderr)
+        return 2
+    if args.out_root and not args.scheduler:  # it was ignored: the runs went to runs/ without a word
+        print("sph validate: error: --out-root is the workers' runs folder of a --scheduler sweep; a local sweep's "
+              "runs go to $SPH_RUNS_DIR (default runs/)", file=sys.stderr)
+        return 2
+    problem = output_problem(args.table, args.report)
+    if problem:
+        print(f"sph validate: error: {problem}", file=sys.stderr)
         return 2
     names = sorted(args.cases) if args.cases else sorted(known)
     from sph.scene import load_scene
