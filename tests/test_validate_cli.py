@@ -75,3 +75,69 @@ def test_a_scene_path_given_to_cases_is_answered_with_its_name(tmp_path, monkeyp
     assert sweep.main_validate(["--cases", "p9/tank.toml", "--no-foam"]) == 2
     assert "put the scene and its gates file in cases/" in capsys.readouterr().err
 
+
+def _sleepy(job, out_root=None, threads=1):
+    """A worker's run that only waits (spawned workers import it from this module): its pid into PIDS_DIR."""
+    import os
+    import time
+
+    Path(os.environ["P9_PIDS_DIR"], f"{os.getpid()}").write_text("")
+    time.sleep(20)
+    raise AssertionError("not stopped")
+
+
+def test_sigterm_stops_the_sweep_and_its_worker_processes(tmp_path, monkeypatch, capsys):
+    """SIGTERM (timeout, scancel, systemd: to the sweep's process alone) killed `sph validate` without a word, and
+    its --jobs worker processes, orphaned, kept running (then waited forever); now it stops as Ctrl-C does: the
+    workers terminated, exit 143, the table and report not written."""
+    import os
+    import signal
+    import threading
+    import time
+
+    _mine(tmp_path, monkeypatch, run=True)
+    monkeypatch.setattr(sweep, "execute", _sleepy)
+    pids = tmp_path / "pids"
+    pids.mkdir()
+    monkeypatch.setenv("P9_PIDS_DIR", str(pids))
+
+    def term_when_both_run():
+        t = time.monotonic()
+        while len(list(pids.iterdir())) < 2 and time.monotonic() - t < 60:
+            time.sleep(0.1)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    def unhandled(*_):  # what the default action would do to pytest: die
+        raise KeyboardInterrupt("SIGTERM not handled")
+
+    before = signal.signal(signal.SIGTERM, unhandled)
+    threading.Thread(target=term_when_both_run, daemon=True).start()
+    table = tmp_path / "t" / "r.parquet"
+    try:
+        rc = sweep.main_validate(["--quick", "--cases", "mine_2d", "--no-foam", "--jobs", "2", "--table", str(table),
+                                  "--report", str(tmp_path / "site")])
+    except KeyboardInterrupt as e:
+        rc = repr(e)
+    finally:
+        signal.signal(signal.SIGTERM, before)
+    assert rc == 143
+    assert "terminated (SIGTERM)" in capsys.readouterr().err
+    time.sleep(1.0)
+    alive = [p.name for p in pids.iterdir() if os.path.exists(f"/proc/{p.name}")]
+    assert alive == [] and not table.exists()
+
+
+def test_an_unreachable_scheduler_is_one_line_and_exit_2(tmp_path, monkeypatch, capsys):
+    """`--scheduler` at an address where no scheduler listens (or a malformed one) was a traceback after 60 s."""
+    pytest.importorskip("distributed")
+    from validation import distributed
+
+    _mine(tmp_path, monkeypatch)
+    monkeypatch.setattr(distributed, "CONNECT_S", 1, raising=False)  # before: 60 s, then a traceback
+    table = tmp_path / "t" / "r.parquet"
+    for address, why in [("tcp://127.0.0.1:1", "cannot reach the Dask scheduler at 'tcp://127.0.0.1:1'"),
+                         ("foo://bar", "unknown address scheme 'foo'")]:
+        rc = sweep.main_validate(["--quick", "--cases", "mine_2d", "--no-foam", "--scheduler", address,
+                                  "--table", str(table), "--report", str(tmp_path / "site")])
+        err = capsys.readouterr().err
+        assert rc == 2 and why in err and "Traceback" not in err and not table.exists()

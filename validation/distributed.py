@@ -43,6 +43,12 @@ from .jobs import execute, job_key, was_cached
 from .rows import failed_row
 
 FOAM_NP = 1          # MPI ranks of an interFoam run as `execute` starts it
+CONNECT_S = 60       # seconds the client tries to reach the scheduler before ClusterError
+
+
+class ClusterError(RuntimeError):
+    """The sweep cannot use the cluster at all (its scheduler unreachable, no worker joined, resources no worker
+    has); raised before any task is submitted."""
 
 
 def _run_task(job, out_root, threads):
@@ -132,15 +138,26 @@ def run_on_cluster(jobs, address, out_root=None, progress=True, threads=None, re
     keys = [job_key(j) for j in jobs]
     own = client is None
     if own:
-        client = Client(address, timeout=60)
+        try:
+            client = Client(address, timeout=CONNECT_S)
+        except (OSError, ValueError, TypeError) as e:  # unreachable (OSError after the timeout), a bad address
+            raise ClusterError(f"cannot reach the Dask scheduler at {address!r}: {e} (is `dask scheduler` running "
+                               "there? see validation/distributed.py)") from None
     try:
         link = _dashboard(client)
         say(f"sph validate: Dask scheduler {client.scheduler.address}" +
             (f", dashboard {link}" if link else " (no dashboard: install bokeh on the scheduler for one)"))
         if wait_workers_s:
-            client.wait_for_workers(1, timeout=wait_workers_s)
+            try:
+                client.wait_for_workers(1, timeout=wait_workers_s)
+            except TimeoutError:
+                raise ClusterError(f"no worker joined the Dask scheduler at {address!r} within {wait_workers_s:g} s "
+                                   "(start one: dask worker ADDRESS --nthreads 1)") from None
         res = cluster_resources(client)
-        reqs, n = plan_resources(jobs, res, threads)
+        try:
+            reqs, n = plan_resources(jobs, res, threads)
+        except ValueError as e:
+            raise ClusterError(str(e)) from None
         n_workers = len(client.scheduler_info(n_workers=-1)["workers"])
         if not any(reqs):
             say(f"sph validate: the {n_workers} worker(s) declare no resources: tasks are submitted without "

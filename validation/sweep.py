@@ -11,6 +11,7 @@ import json
 import math
 import multiprocessing
 import os
+import signal
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -285,15 +286,29 @@ def main_validate(argv=None):
     t0 = time.perf_counter()
     maps = None if args.no_stability or args.cases else Path(args.table).parent / "stability"
     tail = None
-    if args.scheduler:
-        from .distributed import run_on_cluster
+    term = []
+    before = signal.signal(signal.SIGTERM, lambda *_: (term.append(1), _raise_interrupt()))  # as Ctrl-C
+    try:
+        if args.scheduler:
+            from .distributed import ClusterError, run_on_cluster
 
-        rows = run_on_cluster(jobs, args.scheduler, out_root=args.out_root)
-        if maps is not None:
-            stability_maps(maps, args.quick)
-    else:
-        tail = Tail(stability_maps, (maps, args.quick), MAPS_EST_S[args.quick]) if maps else None
-        rows = run_local(jobs, args.jobs, tail)
+            try:
+                rows = run_on_cluster(jobs, args.scheduler, out_root=args.out_root)
+            except ClusterError as e:  # an unreachable scheduler was a traceback after 60 s
+                print(f"sph validate: error: {e}; nothing written", file=sys.stderr)
+                return 2
+            if maps is not None:
+                stability_maps(maps, args.quick)
+        else:
+            tail = Tail(stability_maps, (maps, args.quick), MAPS_EST_S[args.quick]) if maps else None
+            rows = run_local(jobs, args.jobs, tail)
+    except KeyboardInterrupt:  # SIGTERM died with no word and left --jobs' worker processes running, orphaned
+        print(f"\nsph validate: {'terminated (SIGTERM)' if term else 'interrupted'}: {args.table} and the report "
+              "are not touched; the runs that finished are kept in their cache folders, so the same command "
+              "again runs only the others", file=sys.stderr)
+        return 143 if term else 130
+    finally:
+        signal.signal(signal.SIGTERM, before)
     rows = apply_sweep_metrics(rows, sweep_metrics(rows))
     n_new = append_rows(rows, args.table)
     print(f"sph validate: {len(rows)} runs in {time.perf_counter() - t0:.0f} s, {n_new} new rows in {args.table}",
@@ -311,6 +326,18 @@ def main_validate(argv=None):
 # wall seconds a step module's first compile adds to a sweep on this 2-core host (session 12: the quick sweep took
 # 367 s with its 11 modules to compile, 118-119 s with them cached)
 COMPILE_S = 22.0
+
+
+def _raise_interrupt():
+    raise KeyboardInterrupt
+
+
+def _stop_workers(ex):
+    """Terminate a ProcessPoolExecutor's worker processes (the executor has no public way before Python 3.14):
+    a sweep stopped by SIGTERM, which reaches the sweep's process alone, left its workers running forever."""
+    for proc in list((getattr(ex, "_processes", None) or {}).values()):
+        if proc.is_alive():
+            proc.terminate()
 
 
 def compile_groups(jobs):
@@ -440,17 +467,21 @@ def run_local(jobs, n_jobs, tail=None):
                     return
                 futs[ex.submit(execute, jobs[i], None, threads)] = i
 
-        fill()
-        while futs:
-            f = next(as_completed(futs))
-            i = futs.pop(f)
-            if i is None:
-                tail.error = f.exception()
-            else:
-                rows.append(f.result())
-                order.done(i)
-                _progress(len(rows), len(jobs), jobs[i], rows[-1], t0, progress, w[i], cached[i])
+        try:
             fill()
+            while futs:
+                f = next(as_completed(futs))
+                i = futs.pop(f)
+                if i is None:
+                    tail.error = f.exception()
+                else:
+                    rows.append(f.result())
+                    order.done(i)
+                    _progress(len(rows), len(jobs), jobs[i], rows[-1], t0, progress, w[i], cached[i])
+                fill()
+        except BaseException:  # Ctrl-C, SIGTERM: the workers' runs stop with the sweep (the cache keeps the done)
+            _stop_workers(ex)
+            raise
     return rows
 
 
