@@ -10,14 +10,14 @@ set -u
 PYTHON=${PYTHON:-python3.12}
 VENV=.peers/pysph
 DEPS="cython<3.1 mako cyarray compyle pytools numpy setuptools wheel beaker matplotlib"  # setup.py imports; matplotlib: the example's post-processing
-echo "bench-peers: PySPH 1.0b2 into $VENV (compiles Cython extensions: several minutes)" >&2
+echo "bench-peers: PySPH 1.0b2 into $VENV from PyPI (pip's index: needs the network or a local mirror; compiles Cython extensions: several minutes)" >&2
 mkdir -p .peers
 if [ ! -x $VENV/bin/python ]; then
   $PYTHON -m venv $VENV || { echo "bench-peers: cannot make the venv $VENV with $PYTHON" >&2; exit 10; }
 fi
 for d in $DEPS; do
   $VENV/bin/pip install -q "$d" >.peers/pip-deps.log 2>&1 || {
-    echo "bench-peers: the build dependency '$d' of PySPH did not install (.peers/pip-deps.log)" >&2; exit 11; }
+    echo "bench-peers: the build dependency '$d' of PySPH did not install: $(grep -m1 -iE 'error' .peers/pip-deps.log) (is PyPI reachable? .peers/pip-deps.log)" >&2; exit 11; }
 done
 if ! $VENV/bin/python -c "import pysph" 2>/dev/null; then
   $VENV/bin/pip install --no-build-isolation "pysph==1.0b2" >.peers/pip-pysph.log 2>&1 || {
