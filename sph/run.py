@@ -205,6 +205,22 @@ def wall_suction_hint(scene, sim, info):
             "as p_background there (cases/README: wall_suction)")
 
 
+def paired_note(scene, paired):
+    """The line for a run whose end state has `paired` (> PAIRED_NOTE) of its fluid particles within dx/2 of another.
+    A B-spline's pairing (tensile) instability is the kernel's (the cubic spline at h = 1.5 dx: 73 % of a tank); the
+    Wendland kernels are free of that (Dehnen & Aly 2012), so with one the flow itself packed them (a helper's probe:
+    a 2D dam break at a/dx 10 with wendland_c2 at h = 3 dx, 48 % by t = 0.25 s, status ok; an inviscid tank at rest
+    whose kinetic energy grew 1e5-fold, 36 %), and naming the kernel's instability would send the user the wrong
+    way."""
+    nu = scene["numerics"]
+    where = f"{nu['kernel']} at h = {nu['h_over_dx']:g} dx"
+    head = f"{scene.name}: note: {paired:.0%} of the fluid particles end with a neighbour closer than dx/2: "
+    if nu["kernel"].startswith("wendland"):
+        return (head + f"clumped by the flow ({where}, a kernel free of the pairing instability): a violent splash or "
+                "impact, a large h, or a run gone unstable (see the kinetic energy in diagnostics.csv)")
+    return head + f"the kernel's pairing (tensile) instability ({where}); the Wendland kernels are free of it"
+
+
 def merge_times(a, b, tol):
     """The sorted union of two lists of output times, times closer than tol counted once (a's kept): an
     analysis's 5 x 0.0225 s is not the output interval's 0.1125 s to the bit, and the run stopped at both, two
@@ -436,9 +452,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     wall = time.perf_counter() - t0 + wall_before
     paired = paired_fraction(sim) if sim.stats is not None else float("nan")
     if paired > PAIRED_NOTE:
-        print(f"{scene.name}: note: {paired:.0%} of the fluid particles end with a neighbour closer than dx/2: "
-              f"the kernel's pairing (tensile) instability ({scene['numerics']['kernel']} at h = "
-              f"{scene['numerics']['h_over_dx']:g} dx); the Wendland kernels are free of it", file=sys.stderr)
+        print(paired_note(scene, paired), file=sys.stderr)
     if probes and status == "ok":
         probes.sample_end(sim)
     write_tables()

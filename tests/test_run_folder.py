@@ -197,6 +197,30 @@ def test_a_paired_end_state_is_said(tmp_path, capsys):
     assert abs(real(sim) - 1.0) < 1e-12
 
 
+def test_a_paired_end_state_of_a_wendland_kernel_is_not_called_the_kernels_instability(tmp_path, capsys):
+    """The note blamed "the kernel's pairing (tensile) instability" and added "the Wendland kernels are free of it"
+    for a wendland_c2 run, which contradicts itself (a helper's probe: a dam break at h = 3 dx, 48 % paired, and an
+    inviscid tank at rest gone unstable, 36 %): with a Wendland kernel the flow packed them. The B-splines keep the
+    kernel's instability."""
+    import sph.run
+
+    real = sph.run.paired_fraction
+    try:
+        sph.run.paired_fraction = lambda s: 0.5
+        run_scene(_scene(), tmp_path / "a", progress=False)
+        wendland = capsys.readouterr().err
+        d = json.loads(json.dumps(TANK))
+        d["numerics"].update(kernel="cubic_spline", h_over_dx=1.5)
+        run_scene(scene_from_dict(d, name="folder_tank"), tmp_path / "b", progress=False)
+        cubic = capsys.readouterr().err
+    finally:
+        sph.run.paired_fraction = real
+    assert "50% of the fluid particles end with a neighbour closer than dx/2" in wendland
+    assert "free of it" not in wendland and "the kernel's pairing" not in wendland
+    assert "wendland_c2 at h = 1.3 dx, a kernel free of the pairing instability" in wendland
+    assert "the kernel's pairing (tensile) instability (cubic_spline at h = 1.5 dx)" in cubic
+
+
 def test_json_outputs_are_standard_json(tmp_path):
     """A metric that could not be measured (NaN) was written as NaN, which JavaScript's JSON.parse refuses: it is
     null now (strict JSON), and read_json gives a metric's null back as NaN, as the results tables hold it."""
