@@ -122,6 +122,23 @@ def summation_surface_hint(scene, sim, info):
             "physics.density = \"continuity\" is the model for a free-surface flow")
 
 
+def initial_state_hint(scene, info):
+    """A line for a run (continuity density) stopped by the density guard at step 0: its start is past the rail
+    before any step, through the EOS (a hydrostatic column of depth D at |g| D / c0^2 above rho0 with Tait; a
+    block's `pressure` p at p / (rho0 c0^2)), and no state before it is kept (no last_good.vtp). A helper's probe:
+    a 0.2 m column at c0 = 2, stopped at step 0 at 0.234, said only the error and the particle. Else "" (summation:
+    summation_surface_hint)."""
+    if info.get("quantity") != "density_error" or info.get("step") != 0 or scene["physics"]["density"] != "continuity":
+        return ""
+    c0 = scene["physics"]["c0"]
+    g = math.hypot(*scene.vector("physics", "gravity"))
+    per_m = f" (here {g / c0 ** 2:.3g} per metre of depth)" if g > 0 else ""
+    return (f"{scene.name}: note: the initial state itself is past numerics.max_density_error = "
+            f"{scene['numerics']['max_density_error']:g} (no step was taken, so there is no last_good.vtp): the "
+            f"hydrostatic start compresses a column of depth D by about |g| D / c0^2{per_m}, a block's pressure p by "
+            f"p / (rho0 c0^2), at c0 = {c0:g} m/s; raise physics.c0 (or numerics.max_density_error)")
+
+
 def summation_start_note(scene):
     """A line for a summation-density scene whose start has a pressure (the hydrostatic field under gravity,
     a block's `pressure`): rho = sum_j m_j W_ij comes from the positions alone, so a lattice starts at the
@@ -436,6 +453,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
         diag.append(sim.diagnostics_row())
         print(f"\n{scene.name}: UNSTABLE: {e}", file=sys.stderr)
         for hint in (verlet_viscous_hint(scene, sim), summation_surface_hint(scene, sim, e.info),
+                     initial_state_hint(scene, e.info),
                      wall_suction_hint(scene, sim, e.info), mach_hint(scene, diag[:-1])):  # [-1]: the failed state
             if hint:
                 print(hint, file=sys.stderr)

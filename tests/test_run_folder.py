@@ -221,6 +221,20 @@ def test_a_paired_end_state_of_a_wendland_kernel_is_not_called_the_kernels_insta
     assert "the kernel's pairing (tensile) instability (cubic_spline at h = 1.5 dx)" in cubic
 
 
+def test_a_start_past_the_density_rail_is_said(tmp_path, capsys):
+    """A column whose hydrostatic start is already past max_density_error at this c0 stops at step 0 with no
+    last_good.vtp; the run says that it is the start itself, and what sets it (a helper's probe: a 0.2 m column
+    at c0 = 2, 0.234, said nothing more than the error and the particle)."""
+    d = json.loads(json.dumps(TANK))
+    d["physics"]["c0"] = 1.0  # |g| D / c0^2 = 0.98 for the 0.1 m column: Tait's rho/rho0 = 1.34
+    summary, _ = run_scene(scene_from_dict(d, name="folder_tank"), tmp_path, progress=False)
+    err = capsys.readouterr().err
+    assert summary["status"] == "unstable" and summary["unstable"]["step"] == 0
+    assert not (tmp_path / "last_good.vtp").exists()
+    assert "the initial state itself is past numerics.max_density_error = 0.2" in err
+    assert "|g| D / c0^2" in err and "raise physics.c0" in err
+
+
 def test_json_outputs_are_standard_json(tmp_path):
     """A metric that could not be measured (NaN) was written as NaN, which JavaScript's JSON.parse refuses: it is
     null now (strict JSON), and read_json gives a metric's null back as NaN, as the results tables hold it."""
