@@ -36,6 +36,56 @@ class Unstable(RuntimeError):
         self.info = info
 
 
+# The energy rail (sph.run): a scene with no energy input stops as unstable at an output whose mechanical energy
+# E_k + E_p exceeds (1 + ENERGY_CREATED) (E_k + E_p)(0). Mechanical energy can only be dissipated there; the hard
+# cases' criteria call 1 % created an instability (measured 1.0012-1.0046 on tanks at rest over 5-20 s, the
+# release of the hydrostatic compression); 5 % is past any of that. A helper's probe, session 25: the five-minute
+# tank with neither artificial viscosity nor density diffusion at resolution 40 grew E_k 1e5-fold and E_k + E_p
+# by 21 % by t = 4.5 s (p from -52 to +62 kPa against rho0 g H = 4.9 kPa) and ended "ok".
+ENERGY_CREATED = 0.05
+
+
+def energy_inputs(scene):
+    """What works on a scene's fluid that E_k + E_p leaves out (a body force, a moving wall face or obstacle,
+    surface energy, a fluid block's initial pressure, gravity along a periodic axis), by name: the energy
+    rail watches only a scene without any (an empty list)."""
+    from .moving_obstacles import is_moving
+
+    ph, geo = scene["physics"], scene["geometry"]
+    g = scene.vector("physics", "gravity")
+    found = [name for name, on in (
+        ("physics.body_force", ph["body_force"] != "none"),
+        ("geometry.wall_velocity", bool(geo["wall_velocity"])),
+        ("a moving obstacle", any(is_moving(b) for b in geo["obstacles"])),
+        ("physics.surface_tension", ph["surface_tension"] != "none"),
+        ("a fluid block's pressure", any(b.get("pressure", 0.0) for b in geo["fluid"])),
+        ("gravity along a periodic axis", any(p and gk != 0.0 for p, gk in zip(geo["periodic"], g))),
+        ("an initial.file without gravity", bool(scene["initial"]["file"]) and not any(g)),
+    ) if on]
+    return found
+
+
+def mechanical_energy(sim):
+    """E_k + E_p of the fluid (J; per metre in 2D): sum m |v|^2 / 2 + sum m |g| h, h the height above the
+    domain's lowest corner along g (validation.stability.monitor measures the same)."""
+    P = sim.P
+    f = P.fl > 0
+    ek = 0.5 * float((P.mass[f] * (P.vel[:, f] ** 2).sum(axis=0)).sum())
+    g = np.asarray(sim.scene.vector("physics", "gravity"), dtype=float)
+    ep = -float((P.mass[f] * (g @ (P.pos[:, f] - sim.lo[: sim.dim, None]))).sum())
+    return ek + ep
+
+
+def check_energy(sim, e, e0):
+    """Raise Unstable when sim's mechanical energy e (mechanical_energy) exceeds (1 + ENERGY_CREATED) e0, the run's
+    at t = 0 (> 0; a scene at rest without gravity has none to compare with)."""
+    if e0 > 0 and e > (1.0 + ENERGY_CREATED) * e0:
+        raise Unstable(f"mechanical energy created at step {sim.steps}, t = {sim.t:.6g} s: E_k + E_p = {e:.6g} J, "
+                       f"{e / e0:.3f} x its {e0:.6g} J at t = 0 (more than {1 + ENERGY_CREATED:g} x, in a scene with "
+                       "no energy input: nothing can add energy, only dissipate it)", quantity="energy",
+                       value=e / e0, ids=[], step=sim.steps, t=sim.t)
+
+
 def escape_limits(scene):
     """The box (3 components) a fluid particle centre must stay in: the domain, grown on a wall face by
     WALL_TOLERANCE dx (a centre between the face and the first layer of wall particles is still held by

@@ -31,7 +31,7 @@ from .probes import Probes
 from .scheme import is_compiled
 from .state import wall_offsets
 from .device import new_simulation
-from .guards import PAIRED_NOTE, paired_fraction
+from .guards import PAIRED_NOTE, check_energy, energy_inputs, mechanical_energy, paired_fraction
 from .integrate import Unstable, run
 from .threads import thread_trial, threads_for
 
@@ -346,6 +346,8 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
     series = {"particles": [], "surface": []}
     diag = []
     last_good = {}
+    # the energy rail (sph.guards.check_energy) for a scene with no energy input: E_k + E_p at t = 0, then each output
+    energy0 = {"e0": None} if not energy_inputs(scene) else None
     wall_before, resumed = 0.0, None
     if resume is not None:
         resumed = {"from_t": sim.t, "from_step": sim.steps,
@@ -356,6 +358,8 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
         diag = list(outputs["diagnostics"])
         if lg is not None:
             last_good.update(P=lg, t=outputs["last_good_t"])
+        if energy0 is not None:
+            energy0["e0"] = outputs.get("energy0")
         for o, st in zip(observers, outputs["observers"]):
             checkpoint.restore_observer(o, st)
         wall_before = resumed["wall_time_before_s"] = outputs["wall_time_s"]
@@ -365,6 +369,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
 
     def ckpt_state():
         return ({"series": series, "diagnostics": diag, "last_good_t": last_good.get("t"),
+                 "energy0": energy0["e0"] if energy0 else None,
                  "observers": [checkpoint.observer_state(o) for o in observers], "probes": probes.state_dict(),
                  "wall_time_s": wall_before + time.perf_counter() - t_start}, last_good.get("P"))
 
@@ -394,6 +399,11 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
         tables_at[0] = time.perf_counter()
 
     def on_output(s):
+        if energy0 is not None:  # before last_good: a state that created energy is not a good one
+            e = mechanical_energy(s)
+            if energy0["e0"] is None:
+                energy0["e0"] = e
+            check_energy(s, e, energy0["e0"])
         probes.maybe_sample(s)
         last_good["P"] = s.P.copy()
         last_good["t"] = s.t
