@@ -47,13 +47,13 @@ ENERGY_CREATED = 0.05
 
 def energy_inputs(scene):
     """What works on a scene's fluid that E_k + E_p leaves out (a body force, a moving wall face or obstacle,
-    surface energy, a fluid block's initial pressure, gravity along a periodic axis), by name: the energy
-    rail watches only a scene without any (an empty list)."""
+    surface energy, a fluid block's initial pressure, gravity along a periodic axis, a particle file's density
+    where no gravity gives E_p), by name: the energy rail watches only a scene without any (an empty list)."""
     from .moving_obstacles import is_moving
 
     ph, geo = scene["physics"], scene["geometry"]
     g = scene.vector("physics", "gravity")
-    found = [name for name, on in (
+    return [name for name, on in (
         ("physics.body_force", ph["body_force"] != "none"),
         ("geometry.wall_velocity", bool(geo["wall_velocity"])),
         ("a moving obstacle", any(is_moving(b) for b in geo["obstacles"])),
@@ -62,17 +62,17 @@ def energy_inputs(scene):
         ("gravity along a periodic axis", any(p and gk != 0.0 for p, gk in zip(geo["periodic"], g))),
         ("an initial.file without gravity", bool(scene["initial"]["file"]) and not any(g)),
     ) if on]
-    return found
 
 
 def mechanical_energy(sim):
     """E_k + E_p of the fluid (J; per metre in 2D): sum m |v|^2 / 2 + sum m |g| h, h the height above the
-    domain's lowest corner along g (validation.stability.monitor measures the same)."""
+    domain's lowest corner along g (validation.stability.monitor measures the same from domain_min)."""
     P = sim.P
     f = P.fl > 0
     ek = 0.5 * float((P.mass[f] * (P.vel[:, f] ** 2).sum(axis=0)).sum())
     g = np.asarray(sim.scene.vector("physics", "gravity"), dtype=float)
-    ep = -float((P.mass[f] * (g @ (P.pos[:, f] - sim.lo[: sim.dim, None]))).sum())
+    low = sim.lo[: sim.dim] + (g > 0) * sim.length[: sim.dim]  # the corner gravity points to
+    ep = -float((P.mass[f] * (g @ (P.pos[:, f] - low[:, None]))).sum())
     return ek + ep
 
 

@@ -41,13 +41,20 @@ def test_mechanical_energy_and_the_rail():
     scene = scene_from_dict(copy.deepcopy(TANK), name="t")
     P = SimpleNamespace(fl=np.array([1.0, 1.0, 0.0]), mass=np.array([2.0, 1.0, 5.0]),
                         vel=np.array([[3.0, 0.0, 9.0], [4.0, 0.0, 9.0]]), pos=np.array([[0.1, 0.1, 0.1], [0.5, 1.0, 2.0]]))
-    sim = SimpleNamespace(P=P, scene=scene, lo=np.zeros(3), dim=2, steps=7, t=0.25)
+    sim = SimpleNamespace(P=P, scene=scene, lo=np.zeros(3), length=np.array([0.2, 0.15, 0.0]), dim=2, steps=7, t=0.25)
     e = 0.5 * 2.0 * 25.0 + 9.81 * (2.0 * 0.5 + 1.0 * 1.0)  # the wall particle (fl 0) counts for nothing
     assert mechanical_energy(sim) == pytest.approx(e, rel=1e-14)
     check_energy(sim, e, e / (1.0 + guards.ENERGY_CREATED) * 1.001)  # within the rail
     with pytest.raises(Unstable) as info:
         check_energy(sim, e, e / (1.0 + guards.ENERGY_CREATED) * 0.999)
     assert info.value.info["quantity"] == "energy" and info.value.info["step"] == 7
+    # gravity pointing up (+y): heights from the top of the domain, the corner gravity points to
+    up = scene_from_dict(dict(copy.deepcopy(TANK), physics=dict(TANK["physics"], gravity=[0.0, 9.81])), name="t")
+    assert mechanical_energy(dict_sim(sim, up)) == pytest.approx(25.0 + 9.81 * (2.0 * (0.15 - 0.5) + (0.15 - 1.0)))
+
+
+def dict_sim(sim, scene):
+    return SimpleNamespace(**dict(vars(sim), scene=scene))
 
 
 def test_a_run_that_creates_energy_stops_unstable_with_its_last_good_state(monkeypatch, tmp_path):
