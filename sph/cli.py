@@ -5,7 +5,6 @@ file) prints one line naming what is wrong and exits with code 2, before anythin
 """
 import argparse
 import json
-import signal
 import sys
 from pathlib import Path
 
@@ -85,38 +84,25 @@ def _run(argv):
         if problem:
             return fail(f"--out {out}: cannot create the folder ({problem})")
     kw = dict(progress=not args.quiet, sim=sim, resume=resume)
-    _TERM.clear()
-    before = signal.signal(signal.SIGTERM, _terminated)  # a batch system's stop (timeout, scancel): as Ctrl-C
-    try:
-        if run_analysed is not None:
-            summary, sim = run_analysed(scene, out, analysis, **kw)
-        else:
-            from .run import run_scene
+    from .run import run_scene, sigterm_as_ctrl_c
 
-            summary, sim = run_scene(scene, out, **kw)
-    except KeyboardInterrupt as e:
-        from .checkpoint import NAME
+    with sigterm_as_ctrl_c() as term:  # a batch system's stop (timeout, scancel): as Ctrl-C
+        try:
+            if run_analysed is not None:
+                summary, sim = run_analysed(scene, out, analysis, **kw)
+            else:
+                summary, sim = run_scene(scene, out, **kw)
+        except KeyboardInterrupt as e:
+            from .checkpoint import NAME
 
-        again = f"; sph run --resume {out} continues from its last checkpoint" if (out / NAME).exists() else ""
-        by = "terminated (SIGTERM): " if _TERM else ""
-        print(f"\nsph run: {by}{e or 'interrupted'}; the outputs so far are in {out}{again}", file=sys.stderr)
-        return 143 if _TERM else 130
-    finally:
-        signal.signal(signal.SIGTERM, before)
+            again = f"; sph run --resume {out} continues from its last checkpoint" if (out / NAME).exists() else ""
+            by = "terminated (SIGTERM): " if term else ""
+            print(f"\nsph run: {by}{e or 'interrupted'}; the outputs so far are in {out}{again}", file=sys.stderr)
+            return 143 if term else 130
     from .io import json_text
 
     print(json_text({k: summary[k] for k in ("case", "status", "steps", "wall_time_s", "metrics")}, indent=1))
     return 0 if summary["status"] == "ok" else 3
-
-
-_TERM = []  # set when the run was stopped by SIGTERM: exit 143 (128 + 15), as the shell's convention
-
-
-def _terminated(signum, frame):
-    """SIGTERM: stop as Ctrl-C does (the outputs so far, summary.json with status "interrupted"); it died with no
-    summary (a new user's `timeout` run, session 24)."""
-    _TERM.append(signum)
-    raise KeyboardInterrupt("terminated (SIGTERM)")
 
 
 def _folder_case(out):

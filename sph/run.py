@@ -15,8 +15,10 @@ With `output.checkpoint_every` / `output.checkpoint_seconds` it also keeps `chec
 from which `run_scene(..., resume=...)` (`sph run --resume DIR`) continues bit for bit.
 """
 import bisect
+import contextlib
 import json
 import math
+import signal
 import sys
 import time
 from pathlib import Path
@@ -236,6 +238,25 @@ def paired_note(scene, paired):
         return (head + f"clumped by the flow ({where}, a kernel free of the pairing instability): a violent splash or "
                 "impact, a large h, or a run gone unstable (see the kinetic energy in diagnostics.csv)")
     return head + f"the kernel's pairing (tensile) instability ({where}); the Wendland kernels are free of it"
+
+
+@contextlib.contextmanager
+def sigterm_as_ctrl_c():
+    """Within the block SIGTERM (timeout, scancel, systemd, docker stop) raises KeyboardInterrupt("terminated
+    (SIGTERM)"), so a command stops as Ctrl-C stops it (it died with no word: a new user's `timeout` run, session
+    24; a sweep's --jobs workers left running, session 25); yields a list that holds the signal once it came (exit
+    143, 128 + 15, by the shell's convention, against 130 for Ctrl-C); the previous handler is restored after."""
+    term = []
+
+    def handler(signum, frame):
+        term.append(signum)
+        raise KeyboardInterrupt("terminated (SIGTERM)")
+
+    before = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield term
+    finally:
+        signal.signal(signal.SIGTERM, before)
 
 
 def merge_times(a, b, tol):

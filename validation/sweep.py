@@ -11,7 +11,6 @@ import json
 import math
 import multiprocessing
 import os
-import signal
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -286,29 +285,28 @@ def main_validate(argv=None):
     t0 = time.perf_counter()
     maps = None if args.no_stability or args.cases else Path(args.table).parent / "stability"
     tail = None
-    term = []
-    before = signal.signal(signal.SIGTERM, lambda *_: (term.append(1), _raise_interrupt()))  # as Ctrl-C
-    try:
-        if args.scheduler:
-            from .distributed import ClusterError, run_on_cluster
+    from sph.run import sigterm_as_ctrl_c
 
-            try:
-                rows = run_on_cluster(jobs, args.scheduler, out_root=args.out_root)
-            except ClusterError as e:  # an unreachable scheduler was a traceback after 60 s
-                print(f"sph validate: error: {e}; nothing written", file=sys.stderr)
-                return 2
-            if maps is not None:
-                stability_maps(maps, args.quick)
-        else:
-            tail = Tail(stability_maps, (maps, args.quick), MAPS_EST_S[args.quick]) if maps else None
-            rows = run_local(jobs, args.jobs, tail)
-    except KeyboardInterrupt:  # SIGTERM died with no word and left --jobs' worker processes running, orphaned
-        print(f"\nsph validate: {'terminated (SIGTERM)' if term else 'interrupted'}: {args.table} and the report "
-              "are not touched; the runs that finished are kept in their cache folders, so the same command "
-              "again runs only the others", file=sys.stderr)
-        return 143 if term else 130
-    finally:
-        signal.signal(signal.SIGTERM, before)
+    with sigterm_as_ctrl_c() as term:  # as Ctrl-C
+        try:
+            if args.scheduler:
+                from .distributed import ClusterError, run_on_cluster
+
+                try:
+                    rows = run_on_cluster(jobs, args.scheduler, out_root=args.out_root)
+                except ClusterError as e:  # an unreachable scheduler was a traceback after 60 s
+                    print(f"sph validate: error: {e}; nothing written", file=sys.stderr)
+                    return 2
+                if maps is not None:
+                    stability_maps(maps, args.quick)
+            else:
+                tail = Tail(stability_maps, (maps, args.quick), MAPS_EST_S[args.quick]) if maps else None
+                rows = run_local(jobs, args.jobs, tail)
+        except KeyboardInterrupt:  # SIGTERM died with no word and left --jobs' worker processes running, orphaned
+            print(f"\nsph validate: {'terminated (SIGTERM)' if term else 'interrupted'}: {args.table} and the report "
+                  "are not touched; the runs that finished are kept in their cache folders, so the same command "
+                  "again runs only the others", file=sys.stderr)
+            return 143 if term else 130
     rows = apply_sweep_metrics(rows, sweep_metrics(rows))
     n_new = append_rows(rows, args.table)
     print(f"sph validate: {len(rows)} runs in {time.perf_counter() - t0:.0f} s, {n_new} new rows in {args.table}",
@@ -326,10 +324,6 @@ def main_validate(argv=None):
 # wall seconds a step module's first compile adds to a sweep on this 2-core host (session 12: the quick sweep took
 # 367 s with its 11 modules to compile, 118-119 s with them cached)
 COMPILE_S = 22.0
-
-
-def _raise_interrupt():
-    raise KeyboardInterrupt
 
 
 def _stop_workers(ex):
