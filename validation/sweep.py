@@ -181,8 +181,10 @@ def output_problem(table, report):
     if above is not None and not above.is_dir():
         return f"--table {table}: cannot create it, {above} is not a folder"
     if table.exists():
+        import pyarrow.parquet as pq
+
         try:
-            cols = pd.read_parquet(table).columns
+            cols = pq.read_schema(table).names  # the footer only, not the rows
         except Exception as e:  # noqa: BLE001  pyarrow's errors, an unreadable file
             return f"--table {table} is not a results table ({type(e).__name__}: {e})"
         missing = [c for c in ("run_key", "timestamp") if c not in cols]
