@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .io import read_vtk
+
 FIELDS = ("hydrostatic", "uniform", "taylor_green")
 AXES = "xyz"
 VELOCITY = "uvw"
@@ -50,33 +52,11 @@ def taylor_green(scene, pos):
 
 
 def _read_vtp(path):
-    """The PolyData of a .vtp file; ValueError, in one line, where VTK's reader fails on it (its errors, ~25
-    logged lines for a CSV renamed .vtp, collected instead of printed: sph.surface.cli reads so)."""
-    import logging
-    import warnings
-
-    import pyvista as pv
-    import vtk
-
-    sink = vtk.vtkStringOutputWindow()
-    previous = vtk.vtkOutputWindow.GetInstance()
-    vtk.vtkOutputWindow.SetInstance(sink)
-    verbosity = vtk.vtkLogger.GetCurrentVerbosityCutoff()
-    vtk.vtkLogger.SetStderrVerbosity(vtk.vtkLogger.VERBOSITY_OFF)  # VTK's own log of the errors, on stderr
-    logging.disable(logging.CRITICAL)  # pyvista logs the same errors again
+    """The PolyData of a .vtp file; ValueError, in one line, where VTK's reader fails on it (sph.io.read_vtk)."""
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            mesh = pv.read(path)
-    except Exception as e:  # VTK's reader errors
+        return read_vtk(path)
+    except ValueError as e:
         raise ValueError(f"{path}: not a readable VTP file ({e})") from None
-    finally:
-        logging.disable(logging.NOTSET)
-        vtk.vtkLogger.SetStderrVerbosity(verbosity)
-        vtk.vtkOutputWindow.SetInstance(previous)
-    if "error" in sink.GetOutput().lower() or any("error" in str(w.message).lower() for w in caught):
-        raise ValueError(f"{path}: not a readable VTP file (VTK's XML PolyData reader failed on it)")
-    return mesh
 
 
 def _point_array(mesh, name, path):

@@ -118,6 +118,51 @@ def particles_polydata(P, dx=None):
     return poly
 
 
+def read_vtk(path):
+    """The pyvista dataset of a file VTK reads (pv.read), printing nothing; ValueError with VTK's reason where
+    its reader fails. VTK reports a reader's errors three ways, each caught here: its output window (swapped for
+    a vtkStringOutputWindow), its logger (writes to fd 2 itself: ~13 lines for a text file named .vtp) and,
+    through pyvista, logging and warnings."""
+    import logging
+    import warnings
+
+    import pyvista as pv
+    from vtkmodules.vtkCommonCore import vtkLogger, vtkOutputWindow, vtkStringOutputWindow
+
+    path = Path(path)
+    sink = vtkStringOutputWindow()
+    previous = vtkOutputWindow.GetInstance()
+    vtkOutputWindow.SetInstance(sink)
+    verbosity = vtkLogger.GetCurrentVerbosityCutoff()
+    vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_OFF)
+    logging.disable(logging.CRITICAL)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            data = pv.read(path)
+    except Exception as e:  # VTK's and pyvista's readers raise many kinds
+        raise ValueError(_first_vtk_message(sink.GetOutput()) or str(e)) from None
+    finally:
+        logging.disable(logging.NOTSET)
+        vtkLogger.SetStderrVerbosity(verbosity)
+        vtkOutputWindow.SetInstance(previous)
+    said = sink.GetOutput()
+    if "error" in said.lower() or any("error" in str(w.message).lower() for w in caught):
+        why = _first_vtk_message(said)
+        raise ValueError(f"VTK's {path.suffix or 'file'} reader failed on it" + (f": {why}" if why else ""))
+    return data
+
+
+def _first_vtk_message(text):
+    """The first message in a vtkStringOutputWindow's text ("ERROR: In file, line n" then "vtkClass (0x..): what"),
+    without its object; "" when none."""
+    lines = text.splitlines()
+    for head, line in zip(lines, lines[1:]):
+        if head.startswith(("ERROR: In ", "Warning: In ")):
+            return line.split("): ", 1)[-1].strip()
+    return ""
+
+
 def write_vtp(path, poly):
     """VTK XML PolyData, binary, LZ4-compressed: 3.5x faster to write than VTK's default zlib (6.8 vs 24 ms
     for 4000 particles, 17 % larger); VTK >= 8 and ParaView >= 5.5 read it."""

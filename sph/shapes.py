@@ -8,12 +8,12 @@ mesh     a closed triangulated surface in a file (STL, VTP, OBJ, PLY: anything p
          select_interior_points); refused when the surface has open edges (not closed) or no cells.
 A well-kept library does each inside test; what is written here is the checks and their messages.
 """
-import logging
-import warnings
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+
+from .io import read_vtk
 
 
 def polygon_problem(vertices):
@@ -63,17 +63,10 @@ def _read_mesh(name, mtime_ns):
     import pyvista as pv
 
     path = Path(name)
-    logging.disable(logging.CRITICAL)  # pyvista logs VTK's reader errors (~25 lines for a broken STL): one line here
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            mesh = pv.read(path)
-    except Exception as e:  # VTK's readers raise many kinds
+        mesh = read_vtk(path)
+    except ValueError as e:
         raise ValueError(f"{path}: not a readable surface mesh ({e})") from None
-    finally:
-        logging.disable(logging.NOTSET)
-    if any("error" in str(w.message).lower() for w in caught):
-        raise ValueError(f"{path}: not a readable surface mesh (VTK's {path.suffix or 'file'} reader failed on it)")
     if not isinstance(mesh, pv.PolyData):
         mesh = mesh.extract_surface(algorithm="dataset_surface")
     if mesh.n_cells == 0:

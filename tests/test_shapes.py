@@ -118,3 +118,24 @@ def test_a_broken_stl_is_one_line(tmp_path, capfd):
     with pytest.raises(ValueError, match=r"bad\.stl: not a readable surface mesh \(VTK's \.stl reader failed"):
         read_mesh(str(tmp_path / "bad.stl"))
     assert "ERROR" not in capfd.readouterr().err
+
+
+@pytest.mark.parametrize("where", ["fluid", "obstacles"])
+def test_an_unreadable_mesh_in_a_scene_is_one_line_on_fd_2(where, tmp_path, capfd):
+    """A text file named .vtp as a mesh block or obstacle: sph run's one line, VTK's reason in it, and nothing
+    else on stderr (VTK's logger wrote ~12 lines to fd 2 itself, past Python's sys.stderr)."""
+    from sph.cli import main
+
+    (tmp_path / "bad.vtp").write_text("solid x\nfoo bar\n")
+    blocks = f'[[geometry.{where}]]\nkind = "mesh"\nfile = "bad.vtp"\n'
+    if where == "obstacles":
+        blocks = '[[geometry.fluid]]\nkind = "box"\nmin = [0.0, 0.0, 0.0]\nmax = [0.5, 0.5, 0.5]\n' + blocks
+    (tmp_path / "scene.toml").write_text(BASE.replace("DIM", "3").replace("LO", str([0.0] * 3))
+                                         .replace("HI", str([1.0] * 3)) + blocks)
+    out = tmp_path / "out"
+    assert main(["run", str(tmp_path / "scene.toml"), "--out", str(out), "--quiet"]) == 2
+    err = capfd.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    assert f"{where}[0].file" in err and "bad.vtp: not a readable surface mesh (VTK's .vtp reader failed on it: " \
+        "Error parsing XML" in err, err
+    assert not out.exists()

@@ -127,10 +127,15 @@ def test_cli_missing_output_dir(tmp_path, particles_vtp, capsys):
     assert not (tmp_path / "nodir").exists()
 
 
-def test_cli_unreadable_file(tmp_path, capsys):
+def test_cli_unreadable_file(tmp_path, capfd):
+    """One line with VTK's reason, and nothing else on fd 2 (VTK's logger wrote ~12 lines there itself)."""
     p = tmp_path / "garbage.vtp"
     p.write_text("this is not VTK")
-    _bad(tmp_path, [str(p), "--out", str(tmp_path / "out.vtp")], capsys, "cannot read")
+    rc = main_surface([str(p), "--out", str(tmp_path / "out.vtp")])
+    err = capfd.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1, err
+    assert "cannot read particle file" in err and "reader failed on it: Error parsing XML" in err, err
+    assert not any(n.endswith(".vtp") and n.startswith(("out", ".surface-")) for n in os.listdir(tmp_path))
 
 
 def test_cli_too_large_grid(tmp_path, capsys):

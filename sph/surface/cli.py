@@ -14,7 +14,7 @@ import tempfile
 
 import numpy as np
 
-from ..io import UMASK
+from ..io import UMASK, read_vtk
 
 EXIT_BAD_INPUT = 2
 
@@ -68,23 +68,12 @@ def _read_points(path, with_walls=False):
     particle files have) were left out (none with `with_walls`), the run's dx (_run_dx) and the particles'
     volumes mass / rho when the file has both (`sph run`'s do: its own surfaces are meshed with them), else
     None (dx^d each)."""
-    import warnings
-
     import pyvista as pv
-    import vtk
-    sink = vtk.vtkStringOutputWindow()       # collect VTK's reader errors instead of printing them
-    previous = vtk.vtkOutputWindow.GetInstance()
-    vtk.vtkOutputWindow.SetInstance(sink)
+
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            data = pv.read(path)
-    except Exception as exc:  # pyvista/VTK raise many kinds
+        data = read_vtk(path)
+    except ValueError as exc:
         raise _BadInput("cannot read particle file %s: %s" % (path, exc)) from None
-    finally:
-        vtk.vtkOutputWindow.SetInstance(previous)
-    if "error" in sink.GetOutput().lower() or any("error" in str(w.message).lower() for w in caught):
-        raise _BadInput("cannot read particle file %s (not a valid VTK file)" % path)
     if isinstance(data, pv.MultiBlock):
         blocks = [b for b in data.recursive_iterator() if b is not None and b.n_points] \
             if hasattr(data, "recursive_iterator") else [b for b in data if b is not None and b.n_points]
