@@ -64,16 +64,26 @@ def energy_inputs(scene):
     ) if on]
 
 
-def mechanical_energy(sim):
-    """E_k + E_p of the fluid (J; per metre in 2D): sum m |v|^2 / 2 + sum m |g| h, h the height above the
-    domain's lowest corner along g (validation.stability.monitor measures the same from domain_min)."""
+def kinetic_energy(sim):
+    """E_k of the fluid (J; per metre in 2D): sum m |v|^2 / 2."""
     P = sim.P
     f = P.fl > 0
-    ek = 0.5 * float((P.mass[f] * (P.vel[:, f] ** 2).sum(axis=0)).sum())
+    return 0.5 * float((P.mass[f] * (P.vel[:, f] ** 2).sum(axis=0)).sum())
+
+
+def potential_energy(sim):
+    """E_p of the fluid (J; per metre in 2D): sum m |g| h = -sum m g . (x - x_low), h the height above the
+    domain's corner x_low that gravity points to (its lowest: E_p >= 0 whichever way g points)."""
+    P = sim.P
+    f = P.fl > 0
     g = np.asarray(sim.scene.vector("physics", "gravity"), dtype=float)
     low = sim.lo[: sim.dim] + (g > 0) * sim.length[: sim.dim]  # the corner gravity points to
-    ep = -float((P.mass[f] * (g @ (P.pos[:, f] - low[:, None]))).sum())
-    return ek + ep
+    return -float((P.mass[f] * (g @ (P.pos[:, f] - low[:, None]))).sum())
+
+
+def mechanical_energy(sim):
+    """E_k + E_p of the fluid (J; per metre in 2D; validation.stability.monitor's energy_ratio is of the same)."""
+    return kinetic_energy(sim) + potential_energy(sim)
 
 
 def check_energy(sim, e, e0):

@@ -76,3 +76,21 @@ def test_a_run_that_creates_energy_stops_unstable_with_its_last_good_state(monke
     assert summary["last_good_t"] == pytest.approx(calls[1]) and (tmp_path / "last_good.vtp").exists()
     saved = json.loads((tmp_path / "summary.json").read_text())
     assert saved["status"] == "unstable"
+
+
+@pytest.mark.parametrize("g", [-9.81, 9.81])
+def test_the_stability_monitor_measures_the_rails_energies(g):
+    """validation.stability.monitor's E_k and E_p (its energy_ratio) are the energy rail's, to the bit: it measured
+    E_p from domain_min itself, negative for gravity up (+y) where the rail's heights start at the top."""
+    from sph.device import new_simulation
+    from validation.stability.monitor import StabilityMonitor
+
+    scene = scene_from_dict(dict(copy.deepcopy(TANK), physics=dict(TANK["physics"], gravity=[0.0, g])), name="t")
+    sim = new_simulation(scene)
+    sim.initialise()
+    sim.P.vel[:, sim.P.fl > 0] = [[0.3], [0.1]]
+    monitor = StabilityMonitor(scene)
+    monitor.observe(sim)
+    (row,) = monitor.rows
+    assert row["ekin"] == guards.kinetic_energy(sim) > 0 and row["epot"] == guards.potential_energy(sim) > 0
+    assert row["ekin"] + row["epot"] == mechanical_energy(sim)

@@ -2,8 +2,9 @@
 `StabilityMonitor`, an analysis (validation/analysis.py) whose metrics the criteria read:
 
 - max_density_error  max over every step of max |rho/rho0 - 1| (fluid)
-- energy_ratio       max over outputs of (E_k + E_p)/(E_k + E_p)(0), E_p = sum m |g| (height above the
-                     domain floor along g): mechanical energy can only be dissipated, > 1 is created energy
+- energy_ratio       max over outputs of (E_k + E_p)/(E_k + E_p)(0), E_k and E_p those of the run's energy rail
+                     (sph.guards: E_p = sum m |g| h, h above the domain's corner gravity points to): mechanical
+                     energy can only be dissipated, > 1 is created energy
 - ekin_ratio         max over outputs of E_k/(E_k + E_p)(0)
 - ekin_growth        max E_k over the second half of the run / max E_k over the first half
 - min_pair_dx        min over outputs of the smallest fluid-fluid distance / dx (tensile clumping)
@@ -23,7 +24,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from sph.guards import nearest_dx, wrapped_positions
+from sph.guards import kinetic_energy, nearest_dx, potential_energy, wrapped_positions
 
 from .criteria import StabilityFileError
 
@@ -87,8 +88,8 @@ class StabilityMonitor:
         P, dx = sim.P, self.scene.dx
         f = P.fl > 0
         self.max_derr = max(self.max_derr, float(sim.stats["density_error"]))
-        ek = float(0.5 * (P.mass[f] * (P.vel[:, f] ** 2).sum(axis=0)).sum())
-        ep = float((P.mass[f] * self.gnorm * self._height(sim, P.pos[:, f])).sum()) if self.up is not None else 0.0
+        ek = kinetic_energy(sim)
+        ep = potential_energy(sim) if self.up is not None else 0.0
         if self.E0 is None:
             self.E0 = ek + ep
             if self.up is not None:
