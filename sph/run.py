@@ -472,6 +472,7 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
 
     prog = Progress(scene.name) if progress else None
     status, reason, info = "ok", "", {}
+    steps_before = sim.steps  # summary.json's threads_steps: this process's steps (a resumed run: since its checkpoint)
     t0 = time.perf_counter()
     try:
         if resume is None or sim.t < t_end - tol:  # a finished run has nothing to redo
@@ -513,8 +514,9 @@ def run_scene(scene, out_dir, observers=(), progress=True, sim=None, on_step=Non
         "last_good_t": last_good.get("t"), "metrics": {}, "overrides": scene.overrides,
         "scene": scene.to_dict(),
         "particle_steps_per_s": sim.P.n_fluid * sim.steps / max(wall - sim.compile_time, 1e-9),
-        "threads": trial.threads if trial is not None else run_threads,
-        "threads_trial_ms_per_step": trial.ms_per_step if trial is not None else {},
+        **(trial.record(sim.steps - steps_before) if trial is not None else  # sph.threads.ThreadTrial.record
+           {"threads": run_threads, "threads_trial": None, "threads_trial_ms_per_step": {},
+            "threads_steps": {run_threads: sim.steps - steps_before} if sim.steps > steps_before else {}}),
         "paired_fraction": None if math.isnan(paired) else paired,
         "checkpoints_written": ckpt.count,
         "resumed": resumed,

@@ -77,7 +77,8 @@ class ThreadTrial:
     (the least seconds per step of each: noise only slows a chunk). After RECHECK_S seconds of chunks it
     tries again (what else the machine runs may have changed: two threads lose where a core is busy).
     Chunks shorter than MIN_S are not timed. `threads` is the count in use; `ms_per_step` the last trial's
-    figures ({} when none ran); `trials` how many trials ran."""
+    figures ({} when none ran); `trials` how many trials ran; `steps` the steps each count ran; `record` what
+    summary.json says of it."""
 
     TRIALS = 2
     MIN_S = 0.03
@@ -91,6 +92,8 @@ class ThreadTrial:
         self.best = {}
         self.trials = 0
         self.since = 0.0
+        self.kept = None  # the count a finished trial chose
+        self.steps = {}
         self._use(1)
 
     @property
@@ -104,6 +107,8 @@ class ThreadTrial:
         numba.set_num_threads(k)
 
     def after_chunk(self, steps, seconds):
+        if steps > 0:
+            self.steps[self.threads] = self.steps.get(self.threads, 0) + steps
         if steps <= 0 or seconds < self.MIN_S:
             return
         per = seconds / steps
@@ -120,9 +125,23 @@ class ThreadTrial:
         self.samples[self.threads].append(per)
         if all(len(v) >= self.TRIALS for v in self.samples.values()):
             self.best = {k: min(v) for k, v in self.samples.items()}
-            self._use(min(self.best, key=lambda k: (self.best[k], k)))
+            self.kept = min(self.best, key=lambda k: (self.best[k], k))
+            self._use(self.kept)
             self.state = "done"
             self.trials += 1
             self.since = 0.0
         else:
             self._use(self.available if self.threads == 1 else 1)
+
+    def record(self, steps):
+        """summary.json's keys for a run with this trial that took `steps` steps in this process (a chunk it stopped
+        in, unstable or interrupted, never reached after_chunk: its steps count on the threads in use).
+        threads_trial: "not needed" (no chunk took over TRY_MS per step: one thread throughout), "done", or "under
+        way" (the run ended inside a trial, a first one or a recheck); threads: the count kept (1 when not needed,
+        the last finished trial's choice, None while the first trial was under way: no verdict yet)."""
+        by = dict(self.steps)
+        if steps > sum(by.values()):
+            by[self.threads] = by.get(self.threads, 0) + steps - sum(by.values())
+        state = {"watch": "not needed", "trial": "under way", "done": "done"}[self.state]
+        return {"threads": 1 if state == "not needed" else self.kept, "threads_trial": state,
+                "threads_trial_ms_per_step": self.ms_per_step, "threads_steps": dict(sorted(by.items()))}

@@ -1,7 +1,10 @@
 """The threads of a run follow its size (sph/threads.py): one below the threshold, all the caller allows
 above it; SPH_PARALLEL_MIN_PARTICLES overrides the threshold, and a bad value stops `sph run` with exit 2
 naming the variable before anything is written."""
+import json
 from pathlib import Path
+
+import pytest
 
 from sph import threads
 from sph.cli import main
@@ -189,9 +192,60 @@ def test_a_run_with_a_thread_trial_gives_the_numbers_of_one_thread(monkeypatch, 
         numba.set_num_threads(old)
     assert auto["status"] == one["status"] == "ok"
     assert set(auto["threads_trial_ms_per_step"]) == {1, 2} and auto["threads"] in (1, 2)
-    assert one["threads"] == 1 and one["threads_trial_ms_per_step"] == {}
+    assert auto["threads_trial"] == "done" and sum(auto["threads_steps"].values()) == auto["steps"]
+    assert one["threads"] == 1 and one["threads_trial_ms_per_step"] == {} and one["threads_trial"] is None
+    assert one["threads_steps"] == {1: one["steps"]}
     pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "auto" / "diagnostics.csv"),
                                   pd.read_csv(tmp_path / "one" / "diagnostics.csv"), check_exact=True)
+
+
+def test_the_trial_says_what_happened(monkeypatch):
+    """summary.json's account of a trial (ThreadTrial.record): a run that ended inside its trial said "threads": 2,
+    the count of its last chunk, with {} figures, as if two threads had been chosen (dam_break_2d at resolution 20,
+    t_end 0.005 s: 102 steps, the trial begun after the first chunk); now "under way", no verdict, and the steps
+    each count ran."""
+    monkeypatch.setattr(threads.ThreadTrial, "_use", lambda self, k: setattr(self, "threads", k))  # no Numba threads
+    t = threads.ThreadTrial(2)
+    t.after_chunk(100, 0.01)  # shorter than MIN_S: not timed
+    assert t.record(100) == {"threads": 1, "threads_trial": "not needed", "threads_trial_ms_per_step": {},
+                             "threads_steps": {1: 100}}
+    for seconds in (0.1, 0.06, 0.11):  # 1 ms per step on 1 thread: the trial, then 2, 1 (next: 2)
+        t.after_chunk(100, seconds)
+    # the run stops here, 7 steps into its next chunk (on 2 threads: unstable, or interrupted)
+    assert t.record(407) == {"threads": None, "threads_trial": "under way", "threads_trial_ms_per_step": {},
+                             "threads_steps": {1: 300, 2: 107}}
+    t.after_chunk(100, 0.05)
+    r = t.record(500)
+    assert r["threads"] == 2 and r["threads_trial"] == "done" and r["threads_steps"] == {1: 300, 2: 200}
+    assert r["threads_trial_ms_per_step"] == pytest.approx({1: 1.0, 2: 0.5})
+
+
+def test_a_run_that_ends_inside_its_trial_says_so(monkeypatch, tmp_path):
+    """run_scene on 2 threads whose trial cannot finish (TRIALS chunks each, more than the run has): summary.json
+    says the trial was under way, no thread count kept, and the steps on 1 and 2 threads, which add up to the run's."""
+    import numba
+
+    from sph.run import run_scene
+    from sph.scene import load_scene
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one Numba thread on this machine: no trial to make")
+    monkeypatch.setattr(threads, "TRY_MS", 0.0)
+    monkeypatch.setattr(threads.ThreadTrial, "MIN_S", 0.0)
+    monkeypatch.setattr(threads.ThreadTrial, "TRIALS", 10**6)
+    monkeypatch.delenv("SPH_PARALLEL_MIN_PARTICLES", raising=False)
+    ov = ["numerics.resolution=10", "numerics.t_end=0.02", "output.interval=0.01", "output.particles=false"]
+    old = numba.get_num_threads()
+    numba.set_num_threads(2)
+    try:
+        s, _ = run_scene(load_scene(DAM, ov), tmp_path / "run", progress=False)
+    finally:
+        numba.set_num_threads(old)
+    assert s["status"] == "ok" and s["threads"] is None and s["threads_trial"] == "under way"
+    assert s["threads_trial_ms_per_step"] == {} and set(s["threads_steps"]) == {1, 2}
+    assert sum(s["threads_steps"].values()) == s["steps"]
+    on_disk = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert on_disk["threads"] is None and on_disk["threads_trial"] == "under way"
 
 
 def test_the_small_flow_bench_runs_each_thread_count_to_the_same_state():
