@@ -234,11 +234,12 @@ def run(sim, t_end=None, output_times=(), on_output=None, progress=None, on_step
             limit, t_sample = next_stop(sim) if next_stop is not None else (max_steps, math.inf)
             s0, w0 = sim.steps, time.perf_counter()
             sim.stepper.advance(1 if per_step else chunk, min(limit, max_steps), t_out, t_tol, t_sample)
-            if not sim.loop_loaded:  # the first call compiles (or loads) the time loop: one step, the rest compile
+            loading = not sim.loop_loaded
+            if loading:  # the first call compiles (or loads) the time loop: one step, the rest compile
                 sim.compile_time += time.perf_counter() - w0
                 sim.loop_loaded = True
-            if trial is not None:
-                trial.after_chunk(sim.steps - s0, time.perf_counter() - w0)
+            if trial is not None:  # not the compile's time (39 ms for its one step, from the cache, began every trial)
+                trial.after_chunk(sim.steps - s0, None if loading else time.perf_counter() - w0)
             if on_step is not None:
                 on_step(sim)
             now = time.perf_counter()

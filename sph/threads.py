@@ -76,9 +76,9 @@ class ThreadTrial:
     `available` threads and one until each has TRIALS timed chunks, and the run goes on with the faster
     (the least seconds per step of each: noise only slows a chunk). After RECHECK_S seconds of chunks it
     tries again (what else the machine runs may have changed: two threads lose where a core is busy).
-    Chunks shorter than MIN_S are not timed. `threads` is the count in use; `ms_per_step` the last trial's
-    figures ({} when none ran); `trials` how many trials ran; `steps` the steps each count ran; `record` what
-    summary.json says of it."""
+    Chunks shorter than MIN_S, and the one that compiled the time loop, are not timed. `threads` is the count in
+    use; `ms_per_step` the last trial's figures ({} when none ran); `trials` how many trials ran; `steps` the steps
+    each count ran; `record` what summary.json says of it."""
 
     TRIALS = 2
     MIN_S = 0.03
@@ -107,9 +107,10 @@ class ThreadTrial:
         numba.set_num_threads(k)
 
     def after_chunk(self, steps, seconds):
+        """A chunk of `steps` steps took `seconds` (None: not timed, the chunk that compiled the time loop)."""
         if steps > 0:
             self.steps[self.threads] = self.steps.get(self.threads, 0) + steps
-        if steps <= 0 or seconds < self.MIN_S:
+        if steps <= 0 or seconds is None or seconds < self.MIN_S:
             return
         per = seconds / steps
         if self.state == "watch":

@@ -248,6 +248,32 @@ def test_a_run_that_ends_inside_its_trial_says_so(monkeypatch, tmp_path):
     assert on_disk["threads"] is None and on_disk["threads_trial"] == "under way"
 
 
+def test_the_chunk_that_compiles_the_time_loop_is_not_timed(monkeypatch, tmp_path):
+    """The first chunk (one step and the time loop's compile, or its load from the cache: 39 ms) was timed, so every
+    run with a trial began it at once, whatever its steps took (dam_break_2d at resolution 20: 39 ms per step)."""
+    import numba
+
+    from sph.run import run_scene
+    from sph.scene import load_scene
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one Numba thread on this machine: no trial to make")
+    chunks = []
+    after_chunk = threads.ThreadTrial.after_chunk
+    monkeypatch.setattr(threads.ThreadTrial, "after_chunk",
+                        lambda t, n, sec: (chunks.append((n, sec)), after_chunk(t, n, sec)))
+    monkeypatch.delenv("SPH_PARALLEL_MIN_PARTICLES", raising=False)
+    old = numba.get_num_threads()
+    numba.set_num_threads(2)
+    try:
+        s, _ = run_scene(load_scene(DAM, ["numerics.resolution=10", "numerics.t_end=0.005", "output.particles=false"]),
+                         tmp_path / "run", progress=False)
+    finally:
+        numba.set_num_threads(old)
+    assert chunks[0] == (1, None) and all(sec is not None for _, sec in chunks[1:])
+    assert sum(n for n, _ in chunks) == s["steps"] == sum(s["threads_steps"].values())
+
+
 def test_the_small_flow_bench_runs_each_thread_count_to_the_same_state():
     """sph.bench_flow.small_flow (sph bench's issue-16 line) runs the dam break on each thread count as set, not
     as threads_for would put it: on 1 and 2 threads the same steps to the same time, and a line of rates each."""
