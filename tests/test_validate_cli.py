@@ -86,24 +86,31 @@ def _sleepy(job, out_root=None, threads=1):
     raise AssertionError("not stopped")
 
 
-def test_sigterm_stops_the_sweep_and_its_worker_processes(tmp_path, monkeypatch, capsys):
+@pytest.mark.parametrize("compiled, running", [(True, 2), (False, 1)])
+def test_sigterm_stops_the_sweep_and_its_worker_processes(tmp_path, monkeypatch, capsys, compiled, running):
     """SIGTERM (timeout, scancel, systemd: to the sweep's process alone) killed `sph validate` without a word, and
     its --jobs worker processes, orphaned, kept running (then waited forever); now it stops as Ctrl-C does: the
-    workers terminated, exit 143, the table and report not written."""
+    workers terminated, exit 143, the table and report not written. Both runs at once where their step module is
+    compiled; where it is not, the one that compiles it runs and the other waits for it (sweep.CompileOrder): the
+    test took that from $SPH_CACHE_DIR and failed where the cache did not hold mine_2d's module (one worker ran,
+    the test waited for two, and the worker's 20 s ran out: "not stopped")."""
     import os
     import signal
     import threading
     import time
 
+    from sph import scheme
+
     _mine(tmp_path, monkeypatch, run=True)
     monkeypatch.setattr(sweep, "execute", _sleepy)
+    monkeypatch.setattr(scheme, "is_compiled", lambda name: compiled)
     pids = tmp_path / "pids"
     pids.mkdir()
     monkeypatch.setenv("P9_PIDS_DIR", str(pids))
 
-    def term_when_both_run():
+    def term_when_running():
         t = time.monotonic()
-        while len(list(pids.iterdir())) < 2 and time.monotonic() - t < 60:
+        while len(list(pids.iterdir())) < running and time.monotonic() - t < 60:
             time.sleep(0.1)
         os.kill(os.getpid(), signal.SIGTERM)
 
@@ -111,7 +118,7 @@ def test_sigterm_stops_the_sweep_and_its_worker_processes(tmp_path, monkeypatch,
         raise KeyboardInterrupt("SIGTERM not handled")
 
     before = signal.signal(signal.SIGTERM, unhandled)
-    threading.Thread(target=term_when_both_run, daemon=True).start()
+    threading.Thread(target=term_when_running, daemon=True).start()
     table = tmp_path / "t" / "r.parquet"
     try:
         rc = sweep.main_validate(["--quick", "--cases", "mine_2d", "--no-foam", "--jobs", "2", "--table", str(table),
