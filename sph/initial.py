@@ -1,7 +1,8 @@
 """Initial fields of a scene (`[initial]`), by name, never by code:
 
 hydrostatic   at rest (the default): p = rho0 |g| depth below the top of the fluid column above each particle
-              when the scene has gravity (its block's top, or that of a block stacked on it: sph.state.column_depths),
+              when the scene has gravity (its block's top, or that of a block stacked on it, but at most dx/2 above
+              the column's highest particle: sph.state.column_depths),
               rho through the inverse EOS; rho0 without gravity.
 uniform       rho = rho0 everywhere, even with gravity (a column that starts uncompressed and rings).
 taylor_green  u = U sin(k x) cos(k y), v = -U cos(k x) sin(k y) (w = 0 in 3D: the 2D vortex, extruded),

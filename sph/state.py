@@ -214,8 +214,11 @@ def column_depths(pts, depth_top, k, up, dx):
     """The depth of lattice fluid particles pts (dim, n) below the top of the fluid column they stand in:
     along axis k (gravity's, `up` = +1 or -1 the sign of up), each run of particles dx apart is one column,
     whose top is the top of the block of its highest particle (depth_top: below each particle's own block's
-    top). A block alone keeps its own depths; one stacked on another (a wet bed under a dam's column) gives
-    the one below the pressure of both, and a gap (a drop above a pool) separates them."""
+    top), but no higher than that particle's own top, dx/2 above it: a block whose top is not level (a
+    polygon's sloped surface, an ellipse) has its columns' own tops (its highest point started a sloshing tank's
+    surface particles at rho0 g 0.05 m, 490 Pa, where the surface was 0.05 m lower). A block alone keeps its
+    own depths; one stacked on another (a wet bed under a dam's column) gives the one below the pressure of
+    both, and a gap (a drop above a pool) separates them."""
     if pts.shape[1] == 0:
         return depth_top
     idx = np.rint((pts - pts.min(axis=1, keepdims=True)) / dx).astype(np.int64)  # lattice indices
@@ -228,7 +231,8 @@ def column_depths(pts, depth_top, k, up, dx):
     run = np.cumsum(new_col) - 1
     last = np.append(np.flatnonzero(new_col)[1:], len(order)) - 1  # the highest particle of each run
     z = up * pts[k, order]  # height in metres
-    top = (depth_top[order] + z)[last]  # the top of the highest particle's block, per run
+    # the highest particle's block's top, per run; 1e-9 dx keeps a level top's own value (not its rounding)
+    top = np.minimum(depth_top[order] + z, z + (0.5 + 1e-9) * dx)[last]
     out = np.empty_like(depth_top)
     out[order] = top[run] - z
     return out

@@ -100,6 +100,29 @@ def test_hydrostatic_below_the_column_top(g):
     assert rho_at(one, 0.9, 0.55) == rho_at(one, 0.5, 0.05)  # the drop: 0.15 m below its own top
 
 
+def test_hydrostatic_below_a_sloped_top():
+    """A block whose top is not level (a polygon's tilted surface: a sloshing tank started from rest) starts at
+    rho0 g depth below its own column's top, the column's highest particle + dx/2, not below the block's
+    highest point: the surface particles at the low end started at rho0 g 0.05 m = 490 Pa (a new user's,
+    session 26), where a level box's surface particles start at rho0 g dx/2."""
+    from sph.initial import density_from_pressure
+
+    d = {"case": {"name": "slope", "dim": 2, "length_scale": 1.0},
+         "geometry": {"domain_min": [0.0, 0.0], "domain_max": [1.0, 0.8], "walls": ["x-", "x+", "y-"],
+                      "fluid": [{"kind": "polygon", "vertices": [[0.0, 0.0], [1.0, 0.0], [1.0, 0.475],
+                                                                 [0.0, 0.525]]}]},
+         "physics": {"gravity": [0.0, -9.81], "c0": 25.0}, "numerics": {"resolution": 40.0, "t_end": 1.0}}
+    scene = scene_from_dict(d, name="slope")
+    P = build_particles(scene)
+    f = P.fl > 0
+    x, y, rho = P.pos[0, f], P.pos[1, f], P.rho[f]
+    dx = scene.dx
+    col = np.rint(x / dx - 0.5).astype(int)
+    top = np.array([y[col == c].max() for c in range(40)])[col] + 0.5 * dx  # each column's own top
+    assert np.ptp(top) > 0.04  # the surface does slope, by 0.05 m
+    assert np.allclose(rho, density_from_pressure(scene, 1000.0 * 9.81 * (top - y)), rtol=1e-12, atol=0)
+
+
 @pytest.mark.parametrize("kind", ["csv", "vtp"])
 def test_particle_file(kind, tmp_path):
     pos = np.array([[0.15, 0.25, 0.35], [0.15, 0.15, 0.25]])
