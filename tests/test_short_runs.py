@@ -64,3 +64,25 @@ def test_dam_break_metrics_of_a_short_or_sparse_record_are_nan():
         m = metrics.dam_break_metrics(rec)
         assert all(math.isnan(m[k]) for k in ("m_front_rms", "m_front_rms_shifted", "m_front_shift", "m_height_rms"))
     assert metrics.front_metrics(Te, Ze)["m_front_rms"] == 0.0
+
+
+def test_dam_break_analysis_says_why_its_metrics_are_null(capsys):
+    """A run that stops short of T = 2.98, or samples it fewer than 10 times, is told why its metrics are null
+    and what t_end and output.interval would give them (a new user's dam_break_3d at a/dx 8 to t_end = 0.15 s,
+    T = 2.78: four nulls, no word why); a record that covers it says nothing."""
+    from validation.cases import DamBreak
+
+    scene = load_scene(CASES / "dam_break_2d.toml")
+    s = math.sqrt(2 * 9.81 / scene["case"]["length_scale"])
+    for t_end, n, said in ((2.78 / s, 11, True), (0.3, 3, True), (0.3, 41, False)):
+        an = DamBreak(scene)
+        an.rows = [{"t": t, "T": t * s, "Z": 1.0, "tau": t * s / math.sqrt(2), "H": 1.0}
+                   for t in np.linspace(0.0, t_end, n)]
+        _, m = an.finish()
+        err = capsys.readouterr().err
+        assert all(math.isnan(v) for v in m.values()) == said
+        if said:
+            assert "m_front_rms, m_front_rms_shifted, m_front_shift, m_height_rms null" in err
+            assert "sqrt(2g/a) = 2.98 (t = 0.1608 s here)" in err and "numerics.t_end >= 0.1608 s and output.interval <= 0.0179 s" in err
+        else:
+            assert err == ""

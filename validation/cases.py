@@ -76,7 +76,26 @@ class DamBreak:
 
     def finish(self):
         series = pd.DataFrame(self.rows)
-        return {"series.csv": series}, metrics.dam_break_metrics(series)
+        m = metrics.dam_break_metrics(series)
+        self.note_short(series, m)
+        return {"series.csv": series}, m
+
+    def note_short(self, series, m):
+        """Say why metrics are null: a record that stops before Martin & Moyce's last compared points, or has
+        fewer than metrics.MIN_SAMPLES outputs up to them (a new user's 3D run to t_end = 0.15 s, T = 2.78, got
+        four nulls and no word why), with the t_end and output.interval it needs."""
+        null = [k for k, v in m.items() if math.isnan(v)]
+        if not null:
+            return
+        T_need, tau_need = metrics.dam_break_span()
+        s = math.sqrt(2 * self.g / self.a)
+        t_need = max(T_need / s, tau_need * math.sqrt(2) / s)
+        n = int((series["t"] <= t_need + 1e-12).sum())
+        print(f"{self.scene.name}: {', '.join(null)} null: Martin & Moyce's front and height are compared up to "
+              f"T = t sqrt(2g/a) = {T_need:g} (t = {t_need:.4g} s here) with at least {metrics.MIN_SAMPLES} outputs "
+              f"by then; this record reaches T = {series['T'].max():.3g} (t = {series['t'].max():.4g} s) with {n}: "
+              f"numerics.t_end >= {t_need:.4g} s and output.interval <= {t_need / (metrics.MIN_SAMPLES - 1):.3g} s",
+              file=sys.stderr)
 
 
 class Droplet:

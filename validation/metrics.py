@@ -80,6 +80,13 @@ def front_metrics(T, Z):
     return {"m_front_rms": err(0.0), "m_front_rms_shifted": float(res.fun), "m_front_shift": float(res.x)}
 
 
+def dam_break_span():
+    """(T, tau) of the last Martin & Moyce points the front and height metrics compare: a record must reach
+    both, with MIN_SAMPLES samples up to them (_covers)."""
+    Te, tau_e = martin_moyce_front()[0], martin_moyce_height()[0]
+    return float(Te[Te <= FRONT_T_MAX].max()), float(tau_e[tau_e <= FRONT_T_MAX / math.sqrt(2)].max())
+
+
 def dam_break_metrics(series):
     """Front and height errors of a series with columns T, Z, tau, H against Martin & Moyce."""
     tau_e, He = martin_moyce_height()
