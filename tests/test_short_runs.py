@@ -83,6 +83,7 @@ def test_dam_break_analysis_says_why_its_metrics_are_null(capsys):
         assert all(math.isnan(v) for v in m.values()) == said
         if said:
             assert "m_front_rms, m_front_rms_shifted, m_front_shift, m_height_rms null" in err
-            assert "sqrt(2g/a) = 2.98 (t = 0.1608 s here)" in err and "numerics.t_end >= 0.1608 s and output.interval <= 0.0179 s" in err
+            assert "sqrt(2g/a) = 2.98 (t = 0.1608 s here)" in err
+            assert "numerics.t_end >= 0.1608 s and output.interval <= 0.0179 s" in err
         else:
             assert err == ""

@@ -93,9 +93,9 @@ class DamBreak:
         n = int((series["t"] <= t_need + 1e-12).sum())
         print(f"{self.scene.name}: {', '.join(null)} null: Martin & Moyce's front and height are compared up to "
               f"T = t sqrt(2g/a) = {T_need:g} (t = {t_need:.4g} s here) with at least {metrics.MIN_SAMPLES} outputs "
-              f"by then; this record reaches T = {series['T'].max():.3g} (t = {series['t'].max():.4g} s) with {n}: "
-              f"numerics.t_end >= {t_need:.4g} s and output.interval <= {t_need / (metrics.MIN_SAMPLES - 1):.3g} s",
-              file=sys.stderr)
+              f"by then; this record reaches T = {series['T'].max():.3g} (t = {series['t'].max():.4g} s) and has "
+              f"{n}: numerics.t_end >= {t_need:.4g} s and output.interval <= "
+              f"{t_need / (metrics.MIN_SAMPLES - 1):.3g} s", file=sys.stderr)
 
 
 class Droplet:
