@@ -229,3 +229,21 @@ def test_cli_says_when_the_volumes_and_dx_disagree(tmp_path, capsys):
     assert "volumes mass / rho imply a spacing of 0.01" in err and "not dx = 0.1 (--dx)" in err
     assert main_surface([str(tmp_path / "ball.vtp"), "--out", out, "--dx", "0.01"]) == 0
     assert "imply" not in capsys.readouterr().err
+
+
+def test_cli_refuses_a_time_series_naming_its_last_file(tmp_path, capsys):
+    """`sph surface particles.pvd` meshed the series' first frame, walls and fluid together, and said neither (a new
+    user's, session 26): a .pvd is refused, exit 2, nothing written, naming its last particle file."""
+    from sph import io
+
+    (tmp_path / "particles").mkdir()
+    for k, t in enumerate((0.0, 0.5)):
+        pv.PolyData(np.c_[block((4, 4), 0.01), np.zeros(16)]).save(tmp_path / "particles" / f"particles_{k:04d}.vtp")
+    io.write_pvd(tmp_path / "particles.pvd", [(0.0, "particles/particles_0000.vtp"),
+                                              (0.5, "particles/particles_0001.vtp")])
+    out = tmp_path / "s.vtp"
+    assert main_surface([str(tmp_path / "particles.pvd"), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "is a time series (ParaView .pvd, 2 files)" in err
+    assert "the last is %s (t = 0.5 s)" % (tmp_path / "particles" / "particles_0001.vtp") in err
+    assert not out.exists()

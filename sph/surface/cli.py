@@ -30,7 +30,8 @@ class _BadInput(Exception):
 
 def _parser():
     p = _Parser(prog="sph surface", description="Free-surface mesh (.vtp) from a particle VTK file.")
-    p.add_argument("particles", help="particle file (.vtp, .vtu, .vtk) whose points are the positions")
+    p.add_argument("particles", help="particle file (.vtp, .vtu, .vtk) whose points are the positions (one file of a "
+                   "run's series: particles/particles_NNNN.vtp, not particles.pvd)")
     p.add_argument("--out", required=True, help="output surface file (.vtp)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--dx", type=float, help="particle spacing (default: the run's, for a file sph run wrote: its "
@@ -49,6 +50,8 @@ def _parser():
 def _check(a):
     if not os.path.isfile(a.particles):
         raise _BadInput("particle file not found: %s" % a.particles)
+    if a.particles.lower().endswith(".pvd"):
+        raise _BadInput(_series_message(a.particles))
     for name in ("dx", "radius", "spacing"):
         v = getattr(a, name)
         if v is not None and not (np.isfinite(v) and v > 0):
@@ -61,6 +64,22 @@ def _check(a):
         raise _BadInput("output directory does not exist: %s" % out_dir)
     if not a.out.lower().endswith(".vtp"):
         raise _BadInput("output must be a .vtp file, got %s" % a.out)
+
+
+def _series_message(path):
+    """Why a .pvd is refused, naming its last file: it is a time series, whose reader gave its first frame with
+    the walls in and without the volumes (`sph surface out/run/particles.pvd` meshed t = 0, 273 wall particles
+    with the fluid, and said nothing of either: a new user's, session 26)."""
+    import pyvista as pv
+
+    try:
+        frames = pv.get_reader(path).datasets
+    except Exception:  # pyvista/VTK raise many kinds
+        frames = []
+    last = ("; the last is %s (t = %g s)" % (os.path.join(os.path.dirname(path), frames[-1].path), frames[-1].time)
+            if frames else "")
+    return ("%s is a time series (ParaView .pvd, %d files): give one of its particle files%s"
+            % (path, len(frames), last))
 
 
 def _read_points(path, with_walls=False):
