@@ -39,6 +39,16 @@ def test_case_triangles(case):
         assert k in (1, 2) and (k == 2 or on_face), (case, e, k)
 
 
+def test_no_triangle_lies_in_a_cube_face():
+    """A triangle with its three vertices on one face lies flat in it, and the neighbouring cell can lay the same
+    triangle there, opposite: two coincident triangles and edges of four (a new user's 3D dam break meshed with
+    --radius 0.002, session 26: 3 such pairs, fans of 6-7 vertex loops through an ambiguous face, 20 cases)."""
+    on = [{f for f, face in enumerate(lut.FACES.tolist()) if set(lut.EDGES[e]) <= set(face)} for e in range(12)]
+    for case in range(256):
+        tris = lut.TRI_TABLE[case][:3 * lut.TRI_COUNT[case]].reshape(-1, 3)
+        assert not any(on[a] & on[b] & on[c] for a, b, c in tris), case
+
+
 def test_counts_symmetry_and_range():
     assert lut.TRI_COUNT.max() == 5 and lut.TRI_COUNT[0] == 0 and lut.TRI_COUNT[255] == 0
     assert lut.TRI_COUNT.sum() == 820

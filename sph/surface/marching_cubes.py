@@ -40,6 +40,8 @@ from ._bits import ctz, popc
 from .classify import U0, U1, cell_case, count_cells_3d, lowmask, pack_signs_3d, shifted
 from .grid import alloc, check_grid_bytes
 from .histopyramid import RowPyramids, tri_descend
+# the tables are frozen into the cached machine code, and Numba's cache keys on this file, not lut.py: a change
+# of the tables needs a change here (session 26: the fan starts of 20 cases)
 from .lut import EDGE_AXIS, EDGE_ORIGIN, TRI_COUNT, TRI_TABLE
 
 CHUNK = 4096  # outputs per traversal chunk (one top-down walk per chunk, then advance)
