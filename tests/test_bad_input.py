@@ -315,11 +315,13 @@ def _surface_cases(tmp):
         ("nan_iso", [str(good), "--iso", "nan"], ["--iso must be a positive number"]),
         ("zero_iso", [str(good), "--iso", "0"], ["--iso must be a positive number", "every grid node is inside"]),
         ("iso_above_the_field", [str(good), "--iso", "50"], ["no surface at --iso 50", "stays below it"]),
+        ("spacing_coarser_than_the_field", [str(good), "--spacing", "10"],
+         ["no surface: --spacing 10 is", "a grid too coarse for the field", "default is 0.5 dx"]),
     ]
 
 
 SURFACE_IDS = ["missing_file", "not_a_vtk_file", "no_points", "negative_spacing", "zero_dx", "nan_iso", "zero_iso",
-               "iso_above_the_field"]
+               "iso_above_the_field", "spacing_coarser_than_the_field"]
 
 
 @pytest.mark.parametrize("which", SURFACE_IDS)

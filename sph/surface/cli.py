@@ -185,6 +185,12 @@ def main_surface(argv=None) -> int:
                                           weld=not a.no_weld, volumes=vol)
         except GridTooLargeError as exc:
             raise _BadInput(str(exc)) from None
+        if mesh.n_cells == 0 and len(pts) > 0 and a.spacing is not None and a.spacing > dx:
+            # a grid coarser than the field's support samples it between particles (--spacing 10 on a 1 m tank
+            # blamed --dx: a new user's, session 26)
+            raise _BadInput("no surface: --spacing %g is %.3g dx, a grid too coarse for the field (the %s method's "
+                            "default is %g dx); dx = %g (%s)" % (a.spacing, a.spacing / dx, a.method,
+                                                                 2.0 if a.method == "count" else 0.5, dx, source))
         if mesh.n_cells == 0 and len(pts) > 0:
             raise _BadInput("no surface at --iso %g: the field stays below it everywhere (it is ~1 inside the "
                             "fluid; default 0.5)" % a.iso if a.iso is not None else
