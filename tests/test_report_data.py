@@ -16,7 +16,7 @@ import pytest
 from reports import build as B
 from reports import figures as F
 from reports.gates import cheapest_passing
-from reports.pages.common import order_fit
+from reports.pages.common import order_fit, order_note
 from reports.scene import dimensionless_groups
 from reports.table import load_table, rows_to_runs
 
@@ -235,6 +235,19 @@ def test_order_fit_recovers_slope():
     assert intercept == pytest.approx(math.log(3.0), abs=1e-9)
     assert order_fit([10.0, 10.0], [0.1, 0.2]) is None
     assert order_fit([10.0, 20.0], [0.0, float("nan")]) is None
+
+
+def test_order_note_says_when_the_error_does_not_decrease():
+    """The quick sweep's orders table gave droplet_2d m_damping_rel_err -0.041 / -0.243 at R/dx 15 / 20 as
+    "-6.20" and taylor_green_2d m_decay_umax_rel_err -0.0092 / -0.033 at 25 / 50 as "-1.86", beside real orders,
+    without a word; a signed error that changes sign would have shown a large "order" too."""
+    grows = [-0.040889, -0.243407]
+    assert order_fit([15.0, 20.0], grows)[0] == pytest.approx(-6.20, abs=0.01)
+    assert order_note(grows, order_fit([15.0, 20.0], grows)[0]) == "the error grows with resolution: no order of convergence"
+    flips = [0.05, -0.001]
+    assert order_fit([10.0, 20.0], flips)[0] > 5
+    assert "changes sign" in order_note(flips, order_fit([10.0, 20.0], flips)[0])
+    assert order_note([0.014685, 0.003706], 1.99) == ""
 
 
 def test_pareto_front_is_non_dominated():

@@ -106,6 +106,19 @@ def order_fit(resolutions, errors):
     return p, float(np.mean(np.log(e)) + p * np.mean(np.log(r)))
 
 
+def order_note(errors, order):
+    """What an observed order does not say by itself: that the error grows with resolution (p < 0), or that
+    a signed error changes sign between resolutions (its |e| passes through zero: the slope of log|e| is no
+    order); "" otherwise."""
+    e = np.asarray(errors, dtype=float)
+    e = e[np.isfinite(e) & (e != 0)]
+    if np.any(e > 0) and np.any(e < 0):
+        return "the signed error changes sign between resolutions: |e| passes through zero, no order"
+    if order < 0:
+        return "the error grows with resolution: no order of convergence"
+    return ""
+
+
 def convergence_figures(page: Page, preference: tuple):
     """One log-log figure per error metric: each (solver, settings) over its resolutions, with its order."""
     ok_latest = page.ok_latest
@@ -123,7 +136,8 @@ def convergence_figures(page: Page, preference: tuple):
             if fitted:
                 g["order"], g["intercept"] = fitted
                 page.orders.append(dict(metric=m, group=g["label"], order=f"{fitted[0]:.2f}",
-                                        resolutions=", ".join(fmt(x) for x in res)))
+                                        resolutions=", ".join(fmt(x) for x in res),
+                                        note=order_note(err, fitted[0])))
             groups.append(g)
             used += rs
         if any(g["order"] is not None for g in groups):
