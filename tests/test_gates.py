@@ -171,3 +171,16 @@ def test_sweep_checks_the_analysis_fits_before_running(tmp_path, monkeypatch, ca
     monkeypatch.setattr(sweep, "run_local", lambda *a, **k: pytest.fail("ran"))
     assert sweep.main_validate(["--cases", "mine_2d", "--no-foam", "--table", str(tmp_path / "r.parquet")]) == 2
     assert 'analysis = "poiseuille"' in capsys.readouterr().err
+
+
+def test_the_dam_break_gates_files_say_the_front_window_the_metric_uses():
+    """dam_break_2d_long.gates.toml said its front and height were measured over T <= 3.3; the metrics take T <= 3
+    (validation.metrics.FRONT_T_MAX, tau <= 3/sqrt(2))."""
+    import re
+    from pathlib import Path
+
+    from validation.metrics import FRONT_T_MAX
+
+    for path in sorted((Path(__file__).resolve().parents[1] / "cases").glob("dam_break*.gates.toml")):
+        for t in re.findall(r"\bT <= ([\d.]+)", path.read_text()):
+            assert float(t) == FRONT_T_MAX, (path.name, t)
