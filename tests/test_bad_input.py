@@ -361,6 +361,17 @@ def test_droplet_analysis_shorter_than_a_period(tmp_path, capsys):
     assert code == 2 and "shorter than one period of mode 2" in err and not out.exists()
 
 
+def test_a_3d_drop_without_surface_tension_is_told_the_3d_reference():
+    """The droplet analysis's refusal of a drop without surface tension quoted only the 2D column's
+    omega^2 = n(n^2 - 1) sigma/(rho R^3), for a 3D drop too, whose Rayleigh frequency is l(l - 1)(l + 2)."""
+    from sph.scene import load_scene
+    from validation.cases import Droplet
+
+    scene = load_scene(REPO / "cases" / "droplet_3d.toml", {"physics.surface_tension": "none"})
+    with pytest.raises(ValueError, match=r"l\(l - 1\)\(l \+ 2\) sigma/\(rho R\^3\) in 3D"):
+        Droplet(scene)
+
+
 def test_bad_environment_exits_2(good_scene, tmp_path, monkeypatch, rejected):
     """Documented variables with values they cannot take stop the command with exit 2 naming the variable, before
     anything is written (SPH_REPORT_JOBS=abc and SPH_CACHE_DIR at a file gave tracebacks: a new user's probe)."""

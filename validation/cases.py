@@ -102,7 +102,8 @@ class Droplet:
     def __init__(self, scene):
         if scene["physics"]["surface_tension"] == "none" or not scene["fluid"]["sigma"] > 0.0:
             raise ValueError("analysis droplet: needs physics.surface_tension and fluid.sigma > 0 (its reference, "
-                             "Rayleigh/Lamb's omega^2 = n(n^2 - 1) sigma/(rho R^3), is a drop's capillary oscillation)")
+                             "Rayleigh/Lamb's omega^2 = n(n^2 - 1) sigma/(rho R^3) in 2D, l(l - 1)(l + 2) sigma/(rho R^3) in "
+                             "3D, is a drop's capillary oscillation)")
         self.scene = scene
         self.rows = []
         polar = [b for b in scene["geometry"]["fluid"] if b["kind"] == "polar"]

@@ -10,8 +10,8 @@ and returns named numbers `m_<name>` with a stated normalisation; gates compare 
   peak speed, the shape moment m4 left at the end.
 - Poiseuille, Couette: L2 = sqrt(mean((u - u_ref)^2))/u_max and Linf = max|u - u_ref|/u_max at each probe
   time and at the last time (steady state); u_max the centre-line speed, resp. the wall's.
-- Cavity: RMS of (u - u_Ghia)/U over Ghia et al.'s points of each centre line (the lid's two end points,
-  where the profile is the boundary condition, left out), and of both lines together.
+- Cavity: RMS of (u - u_Ghia)/U over Ghia et al.'s points of each centre line (each line's two wall points,
+  where the profile is the boundary condition, left out: 15 a line), and of both lines together.
 - Convergence: observed order = least-squares slope of log(error) against log(resolution).
 """
 import math
