@@ -109,14 +109,34 @@ def _vec_norm(v) -> float:
     return 0.0
 
 
-def _velocity_scale(L, nu, g, F, sigma, rho):
-    """(U, how) or (None, ""): the first of the body-force, gravity and capillary speeds that applies."""
+def _wall_speed(scene: dict) -> float:
+    """The fastest boundary of a scene: |geometry.wall_velocity| of a face, |velocity| or |angular_velocity| times
+    the largest semi-axis of an obstacle; 0 when nothing moves."""
+    geo = scene.get("geometry", {})
+    wv = geo.get("wall_velocity", {})
+    speeds = [_vec_norm(v) for v in (wv.values() if isinstance(wv, dict) else ())]
+    for o in geo.get("obstacles", []) if isinstance(geo.get("obstacles"), list) else ():
+        if isinstance(o, dict):
+            speeds.append(_vec_norm(o.get("velocity")))
+            axes = o.get("semi_axes")
+            if isinstance(axes, (list, tuple)) and axes:
+                speeds.append(abs(to_float(o.get("angular_velocity", 0.0))) * max(to_float(a) for a in axes))
+    return max((v for v in speeds if finite(v)), default=0.0)
+
+
+def _velocity_scale(L, nu, g, F, sigma, rho, wall=0.0, tg=0.0):
+    """(U, how) or (None, ""): the first of the body-force, gravity, capillary, wall and initial-vortex speeds that
+    applies."""
     if F > 0 and finite(nu) and nu > 0:
         return analytic.poiseuille_umax(F, nu, L), "U = |F| L²/(8ν) (plane-Poiseuille centre-line speed)"
     if g > 0:
         return math.sqrt(2 * g * L), "U = √(2gL) (the speed of T = t√(2g/L))"
     if sigma > 0:
         return math.sqrt(sigma / (rho * L)), "U = √(σ/(ρL)) (capillary speed)"
+    if wall > 0:
+        return wall, "U = the fastest wall's speed (a lid, a plate, a rotating cylinder's Ω R)"
+    if tg > 0:
+        return tg, "U = initial.U (the Taylor-Green vortex's initial amplitude)"
     return None, ""
 
 
@@ -126,7 +146,9 @@ def dimensionless_groups(scene: dict) -> tuple[list[dict], str]:
     Length L = case.length_scale. Velocity U, first that applies:
       body force F: U = |F| L²/(8ν), the plane-Poiseuille centre-line speed (validation.analytic);
       gravity g:    U = √(2 g L), the speed in T = t √(2g/L) (dam break, L = a);
-      σ > 0:        U = √(σ/(ρ L)), the capillary speed.
+      σ > 0:        U = √(σ/(ρ L)), the capillary speed;
+      moving walls: U = the fastest wall's speed (the cavity's lid: Re = U L/ν = 100, Couette's plate);
+      Taylor-Green: U = initial.U.
     Returns (rows, description of the scales used).
     """
     import fluids.constants
@@ -144,7 +166,9 @@ def dimensionless_groups(scene: dict) -> tuple[list[dict], str]:
         return [], "case.length_scale or fluid.rho0 missing: no groups"
     st = str(phys.get("surface_tension", "none")) != "none" or not phys
     sigma = sigma if (finite(sigma) and sigma > 0 and st) else 0.0
-    U, how = _velocity_scale(L, nu, g, F, sigma, rho)
+    init = scene.get("initial", {})
+    tg = to_float(init.get("U", 0.0)) if init.get("field") == "taylor_green" else 0.0
+    U, how = _velocity_scale(L, nu, g, F, sigma, rho, _wall_speed(scene), abs(tg) if finite(tg) else 0.0)
     rows = []
 
     def add(name, value, formula):
@@ -166,5 +190,5 @@ def dimensionless_groups(scene: dict) -> tuple[list[dict], str]:
     if U is not None and finite(c0) and c0 > 0:
         add("Ma", U / c0, "U/c0 (artificial sound speed of the EOS)")
     scales = f"L = case.length_scale = {fmt(L)} m; " + (f"{how} = {fmt(U, 3)} m/s" if U is not None
-                                                      else "no velocity scale (no force, gravity or σ)")
+                                                      else "no velocity scale (no force, gravity, σ, moving wall or vortex)")
     return rows, scales

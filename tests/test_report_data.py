@@ -270,6 +270,21 @@ def test_dimensionless_groups_match_scene_comments():
     assert {"Re", "Fr", "Ma"} <= names and "We" not in names and "Oh" not in names
 
 
+def test_wall_driven_and_vortex_cases_have_their_reynolds_number():
+    """The cavity page said "No dimensionless groups apply" for the Re 100 cavity (no force, gravity or sigma: no
+    velocity scale), as did Couette's, Taylor-Couette's and Taylor-Green's; their U is the wall's, resp. the
+    vortex's, and Re = U L/nu what their case files say (100, 0.025, 0.025, 100)."""
+    import tomllib
+
+    for case, re_case, ma in (("cavity_2d", 100.0, 0.1), ("couette_2d", 0.025, 2.5e-3),
+                              ("taylor_couette_2d", 0.025, 2.5e-3), ("taylor_green_2d", 100.0, 0.1)):
+        with open(REPO_CASES / f"{case}.toml", "rb") as f:
+            rows, scales = dimensionless_groups(tomllib.load(f))
+        got = {r["name"]: float(r["value"]) for r in rows}
+        assert got["Re"] == pytest.approx(re_case, rel=1e-2), case
+        assert got["Ma"] == pytest.approx(ma, rel=1e-2), case
+
+
 def test_latest_and_cheapest(tmp_path):
     inputs = make_inputs(tmp_path)
     df = load_table(inputs["table"])
