@@ -218,7 +218,7 @@ def column_depths(pts, depth_top, k, up, dx):
     polygon's sloped surface, an ellipse) has its columns' own tops (its highest point started a sloshing tank's
     surface particles at rho0 g 0.05 m, 490 Pa, where the surface was 0.05 m lower). A block alone keeps its
     own depths; one stacked on another (a wet bed under a dam's column) gives the one below the pressure of
-    both, and a gap (a drop above a pool) separates them."""
+    both, and a gap (a drop above a pool) separates them (the drop then in free fall: free_falling)."""
     if pts.shape[1] == 0:
         return depth_top
     idx = np.rint((pts - pts.min(axis=1, keepdims=True)) / dx).astype(np.int64)  # lattice indices
@@ -236,6 +236,24 @@ def column_depths(pts, depth_top, k, up, dx):
     out = np.empty_like(depth_top)
     out[order] = top[run] - z
     return out
+
+
+def free_falling(pts, fluid, solid, k, up, dx):
+    """Which lattice points pts (dim, n: the whole lattice, walls and all) are fluid of a body in free fall
+    under gravity along axis k (`up` = +1 or -1 the sign of up): a body (fluid points connected through faces,
+    edges or corners) none of whose points has a solid one (a wall's, an obstacle's) the next lattice point
+    below it. It rests on nothing, so its start is p = 0 (rho0), not rho0 |g| depth: a block or a drop
+    released above a floor or a pool. A body that rests anywhere (a wet bed, a block on an obstacle, a drop
+    touching the pool) keeps its hydrostatic start in every column, an overhanging one too."""
+    from scipy import ndimage
+
+    shape = tuple(np.rint((pts[:, -1] - pts[:, 0]) / dx).astype(np.int64) + 1)  # lattice(): meshgrid "ij"
+    body, n = ndimage.label(fluid.reshape(shape), structure=np.ones((3,) * len(shape)))
+    below = np.roll(solid.reshape(shape), up, axis=k)  # below[i] = solid[i - up] along k
+    np.moveaxis(below, k, 0)[0 if up > 0 else -1] = False  # no lattice point below the lattice's lowest
+    resting = np.zeros(n + 1, dtype=bool)
+    resting[np.unique(body[below & (body > 0)])] = True
+    return (fluid.reshape(shape) & ~resting[body]).ravel()
 
 
 def available_memory():
@@ -360,8 +378,12 @@ def build_particles(scene):
             top = max(float(up @ corners[0]), float(up @ corners[1]))
             depth_top[inside] = top - up @ pts[:, inside]
     if gnorm > 0 and np.count_nonzero(gvec) == 1:  # a block under another: the depth below the column's top
-        depth_top[is_fluid] = column_depths(pts[:, is_fluid], depth_top[is_fluid], int(np.flatnonzero(gvec)[0]),
-                                            -np.sign(gvec[gvec != 0][0]), dx)
+        k, up = int(np.flatnonzero(gvec)[0]), int(-np.sign(gvec[gvec != 0][0]))
+        depth_top[is_fluid] = column_depths(pts[:, is_fluid], depth_top[is_fluid], k, up, dx)
+        # a body resting on nothing falls freely: no depth (p = 0). Not along a periodic axis (no floor), nor
+        # beside a file's fluid (off the lattice: a block may rest on it)
+        if not g["periodic"][k] and not scene["initial"]["file"]:
+            depth_top[free_falling(pts, is_fluid, ~inner | no_fluid, k, up, dx)] = np.nan
     vol = np.full(pts.shape[1], dx**dim)
     if scene["initial"]["file"]:  # fluid particles from a file (checked by the scene), volume dx^dim each
         fp, fv, frho, rows = read_particle_file(scene["initial"]["file"], dim, rows=True)

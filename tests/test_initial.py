@@ -74,7 +74,8 @@ def test_block_velocity_and_hydrostatic_default():
 def test_hydrostatic_below_the_column_top(g):
     """A block stacked on another (a wet bed under a dam's column, either listed first) starts with the
     pressure of the whole column above it, as one block of the same shape would; a drop above a gap keeps
-    its own. Boxes are given as (across, height) with gravity along -y or, rotated, along +x."""
+    its own columns, in free fall (rho0: test_a_body_resting_on_nothing_starts_in_free_fall). Boxes are given as
+    (across, height) with gravity along -y or, rotated, along +x, on the floor face of the tank."""
     def to_xy(a, z):  # (across, height) -> (x, y): height along -g
         return (a, z) if g[1] else (1.0 - z, a)
 
@@ -84,7 +85,8 @@ def test_hydrostatic_below_the_column_top(g):
 
     def rho_at(blocks, a, z):  # rho of the fluid particle nearest (across, height)
         d = {"case": {"name": "stack", "dim": 2, "length_scale": 1.0},
-             "geometry": {"domain_min": [0.0, 0.0], "domain_max": [1.0, 1.0], "fluid": blocks},
+             "geometry": {"domain_min": [0.0, 0.0], "domain_max": [1.0, 1.0], "fluid": blocks,
+                          "walls": ["y-"] if g[1] else ["x+"]},
              "physics": {"gravity": g}, "numerics": {"resolution": 10.0, "t_end": 1.0}}
         P = build_particles(scene_from_dict(d, name="stack"))
         f = P.fl > 0
@@ -97,7 +99,50 @@ def test_hydrostatic_below_the_column_top(g):
         for a, z in ((0.15, 0.05), (0.15, 0.25), (0.5, 0.05), (0.9, 0.55)):
             assert rho_at(stacked, a, z) == rho_at(one, a, z)
     assert rho_at(one, 0.15, 0.05) > rho_at(one, 0.5, 0.05) > 1000.0  # depth 0.55 against 0.15 m
-    assert rho_at(one, 0.9, 0.55) == rho_at(one, 0.5, 0.05)  # the drop: 0.15 m below its own top
+    assert rho_at(one, 0.9, 0.05) == rho_at(one, 0.5, 0.05)  # the bed under the drop: the gap parts them
+    assert rho_at(one, 0.9, 0.55) == 1000.0  # the drop, on nothing: in free fall
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_a_body_resting_on_nothing_starts_in_free_fall(dim):
+    """A block released above a tank's floor, or a drop above a pool, falls freely: p = 0, rho0 (as "uniform"
+    starts it), where the hydrostatic start gave it rho0 g depth below its top and it rang, +-4.9 kPa in a
+    0.3 m block at c0 = 20 before it landed (session 26). A body that rests on a wall or an obstacle, partly
+    (overhanging) too, or on a pool, keeps rho0 g depth; so does any body along a periodic gravity axis."""
+    from sph.initial import density_from_pressure
+
+    def box(lo, hi):  # (across, height) -> the box, across extruded over y in 3D, height along -g
+        return {"kind": "box", "min": [lo[0]] + [0.0] * (dim - 2) + [lo[1]],
+                "max": [hi[0]] + [1.0] * (dim - 2) + [hi[1]]}
+
+    def built(blocks, obstacles=(), periodic=False):
+        walls = [] if periodic else ["x-", "x+", "y-" if dim == 2 else "z-"]
+        d = {"case": {"name": "fall", "dim": dim, "length_scale": 1.0},
+             "geometry": {"domain_min": [0.0] * dim, "domain_max": [1.0] * dim, "walls": walls,
+                          "periodic": [False] * (dim - 1) + [periodic], "fluid": blocks,
+                          "obstacles": list(obstacles)},
+             "physics": {"gravity": [0.0] * (dim - 1) + [-9.81]}, "numerics": {"resolution": 10.0, "t_end": 1.0}}
+        scene = scene_from_dict(d, name="fall")
+        P = build_particles(scene)
+        f = P.fl > 0
+        return scene, P.pos[-1, f], P.rho[f]
+
+    def hydrostatic(blocks, top, **kw):  # rho0 g (top - z) in every particle of a level-topped body
+        scene, z, rho = built(blocks, **kw)
+        return np.array_equal(rho, density_from_pressure(scene, 1000.0 * 9.81 * (top - z))) and np.all(z < top)
+
+    block = box([0.3, 0.5], [0.7, 0.8])
+    assert np.all(built([block])[2] == 1000.0)  # in the air above the floor
+    assert hydrostatic([box([0.3, 0.0], [0.7, 0.3])], 0.3)  # on the floor
+    pool = box([0.0, 0.0], [1.0, 0.2])
+    drop = {"kind": "ellipse", "center": [0.5] * (dim - 1) + [0.5], "semi_axes": [0.15] * dim}
+    _, z, rho = built([pool, drop])
+    assert np.all(rho[z > 0.2] == 1000.0) and np.array_equal(rho[z < 0.2], built([pool])[2])
+    shelf = box([0.2, 0.3], [0.6, 0.4])  # an obstacle the block rests on, or overhangs, or hangs above
+    assert hydrostatic([box([0.2, 0.4], [0.6, 0.7])], 0.7, obstacles=[shelf])
+    assert hydrostatic([box([0.4, 0.4], [0.8, 0.7])], 0.7, obstacles=[shelf])
+    assert np.all(built([box([0.2, 0.5], [0.6, 0.7])], obstacles=[shelf])[2] == 1000.0)
+    assert hydrostatic([box([0.0, 0.5], [1.0, 0.8])], 0.8, periodic=True)  # no floor: unchanged
 
 
 def test_hydrostatic_below_a_sloped_top():
