@@ -210,7 +210,7 @@ def rings(center, semi_axes, dx):
 BYTES_PER_POINT = 64 * 8
 
 
-def column_depths(pts, depth_top, k, up, dx):
+def column_depths(pts, depth_top, k, up, dx, capped=None):
     """The depth of lattice fluid particles pts (dim, n) below the top of the fluid column they stand in:
     along axis k (gravity's, `up` = +1 or -1 the sign of up), each run of particles dx apart is one column,
     whose top is the top of the block of its highest particle (depth_top: below each particle's own block's
@@ -218,7 +218,13 @@ def column_depths(pts, depth_top, k, up, dx):
     polygon's sloped surface, an ellipse) has its columns' own tops (its highest point started a sloshing tank's
     surface particles at rho0 g 0.05 m, 490 Pa, where the surface was 0.05 m lower). A block alone keeps its
     own depths; one stacked on another (a wet bed under a dam's column) gives the one below the pressure of
-    both, and a gap (a drop above a pool) separates them (the drop then in free fall: free_falling)."""
+    both, and a gap (a drop above a pool) separates them (the drop then in free fall: free_falling).
+    capped (n,): whether the lattice point above each particle is a solid (a wall's, an obstacle's). A column
+    capped so (under a submerged obstacle) is not topped by the solid: at rest its fluid is at rho0 |g| (z_s - z),
+    z_s the free surface of its body (fluid connected through faces, edges or corners), so its top is that of
+    the body's horizontally nearest uncapped column (the highest where several share a place), or its own
+    where that lies higher (fluid pressed against a lid above the body's surface: a column that is not at
+    rest, kept as drawn). A body with no uncapped column (a closed box, full) keeps its own tops."""
     if pts.shape[1] == 0:
         return depth_top
     idx = np.rint((pts - pts.min(axis=1, keepdims=True)) / dx).astype(np.int64)  # lattice indices
@@ -233,9 +239,43 @@ def column_depths(pts, depth_top, k, up, dx):
     z = up * pts[k, order]  # height in metres
     # the highest particle's block's top, per run; 1e-9 dx keeps a level top's own value (not its rounding)
     top = np.minimum(depth_top[order] + z, z + (0.5 + 1e-9) * dx)[last]
+    if capped is not None and capped[order[last]].any():
+        top = _free_surface_tops(idx, order[last], top, capped[order[last]], k)
     out = np.empty_like(depth_top)
     out[order] = top[run] - z
     return out
+
+
+def _free_surface_tops(idx, highest, top, capped, k):
+    """column_depths' run tops (top, per run; highest: each run's highest particle, capped: whether a solid is
+    above it), a capped run's raised to the top of its body's horizontally nearest uncapped run."""
+    from scipy import ndimage
+    from scipy.spatial import cKDTree
+
+    fluid = np.zeros(idx.max(axis=1) + 1, dtype=bool)
+    fluid[tuple(idx)] = True
+    body = ndimage.label(fluid, structure=np.ones((3,) * idx.shape[0]))[0][tuple(idx[:, highest])]
+    across = np.delete(idx[:, highest], k, axis=0).T  # each run's place across gravity, in dx
+    top = top.copy()
+    for b in np.unique(body[capped]):
+        free = np.flatnonzero((body == b) & ~capped)
+        if free.size == 0:  # enclosed and full: no free surface
+            continue
+        free = free[np.argsort(-top[free], kind="stable")]  # the highest first, so unique keeps it
+        free = free[np.unique(across[free], axis=0, return_index=True)[1]]
+        cap = np.flatnonzero((body == b) & capped)
+        near = cKDTree(across[free]).query(across[cap])[1]
+        top[cap] = np.maximum(top[cap], top[free[near]])
+    return top
+
+
+def solid_next(pts, solid, k, step, dx):
+    """Whether the next lattice point along axis k (`step` = +1 or -1) from each point of pts (dim, n: the whole
+    lattice, meshgrid "ij" as lattice() makes it) is solid; False past the lattice's edge."""
+    shape = tuple(np.rint((pts[:, -1] - pts[:, 0]) / dx).astype(np.int64) + 1)
+    nxt = np.roll(solid.reshape(shape), -step, axis=k)  # nxt[i] = solid[i + step] along k
+    np.moveaxis(nxt, k, 0)[-1 if step > 0 else 0] = False
+    return nxt.ravel()
 
 
 def free_falling(pts, fluid, solid, k, up, dx):
@@ -249,8 +289,7 @@ def free_falling(pts, fluid, solid, k, up, dx):
 
     shape = tuple(np.rint((pts[:, -1] - pts[:, 0]) / dx).astype(np.int64) + 1)  # lattice(): meshgrid "ij"
     body, n = ndimage.label(fluid.reshape(shape), structure=np.ones((3,) * len(shape)))
-    below = np.roll(solid.reshape(shape), up, axis=k)  # below[i] = solid[i - up] along k
-    np.moveaxis(below, k, 0)[0 if up > 0 else -1] = False  # no lattice point below the lattice's lowest
+    below = solid_next(pts, solid, k, -up, dx).reshape(shape)
     resting = np.zeros(n + 1, dtype=bool)
     resting[np.unique(body[below & (body > 0)])] = True
     return (fluid.reshape(shape) & ~resting[body]).ravel()
@@ -379,11 +418,13 @@ def build_particles(scene):
             depth_top[inside] = top - up @ pts[:, inside]
     if gnorm > 0 and np.count_nonzero(gvec) == 1:  # a block under another: the depth below the column's top
         k, up = int(np.flatnonzero(gvec)[0]), int(-np.sign(gvec[gvec != 0][0]))
-        depth_top[is_fluid] = column_depths(pts[:, is_fluid], depth_top[is_fluid], k, up, dx)
+        solid = ~inner | no_fluid
+        capped = solid_next(pts, solid, k, up, dx)[is_fluid]  # under a submerged obstacle, a lid
+        depth_top[is_fluid] = column_depths(pts[:, is_fluid], depth_top[is_fluid], k, up, dx, capped)
         # a body resting on nothing falls freely: no depth (p = 0). Not along a periodic axis (no floor), nor
         # beside a file's fluid (off the lattice: a block may rest on it)
         if not g["periodic"][k] and not scene["initial"]["file"]:
-            depth_top[free_falling(pts, is_fluid, ~inner | no_fluid, k, up, dx)] = np.nan
+            depth_top[free_falling(pts, is_fluid, solid, k, up, dx)] = np.nan
     vol = np.full(pts.shape[1], dx**dim)
     if scene["initial"]["file"]:  # fluid particles from a file (checked by the scene), volume dx^dim each
         fp, fv, frho, rows = read_particle_file(scene["initial"]["file"], dim, rows=True)

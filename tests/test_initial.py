@@ -145,6 +145,51 @@ def test_a_body_resting_on_nothing_starts_in_free_fall(dim):
     assert hydrostatic([box([0.0, 0.5], [1.0, 0.8])], 0.8, periodic=True)  # no floor: unchanged
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_hydrostatic_under_a_submerged_obstacle(dim):
+    """Fluid under a submerged obstacle (a box, a disc or sphere) starts at rho0 g (z_s - z), z_s the free
+    surface of its body, as beside it: its column's top was the obstacle's underside, 245 Pa under a box 0.5 m
+    deep against 5150 Pa beside it (2D, resolution 20; session 26), and the floor under it rang 2.9-12.1 kPa.
+    Two tanks parted by a wall take each its own level; a closed box full of fluid (no free surface) and a
+    column pressed against a lid above its body's surface keep their own columns' tops, as before."""
+    from sph.initial import density_from_pressure
+
+    def box(lo, hi):  # (across, height) -> the box, across on every horizontal axis
+        return {"kind": "box", "min": [lo[0]] * (dim - 1) + [lo[1]], "max": [hi[0]] * (dim - 1) + [hi[1]]}
+
+    def built(blocks, obstacles, lid=False):  # (pos, rho, rho0 g (top - z) through the inverse EOS)
+        walls = ["x-", "x+"] + (["y-", "y+", "z-"] if dim == 3 else ["y-"]) + (["yz"[dim - 2] + "+"] if lid else [])
+        d = {"case": {"name": "sub", "dim": dim, "length_scale": 1.0},
+             "geometry": {"domain_min": [0.0] * dim, "domain_max": [1.0] * dim, "walls": walls, "fluid": blocks,
+                          "obstacles": obstacles},
+             "physics": {"gravity": [0.0] * (dim - 1) + [-9.81]}, "numerics": {"resolution": 10.0, "t_end": 1.0}}
+        scene = scene_from_dict(d, name="sub")
+        P = build_particles(scene)
+        f = P.fl > 0
+        return P.pos[:, f], P.rho[f], lambda top: density_from_pressure(scene, 1000.0 * 9.81 * (top - P.pos[-1, f]))
+
+    tank, plate = box([0.0, 0.0], [1.0, 0.8]), box([0.3, 0.3], [0.7, 0.4])
+    sphere = {"kind": "ellipse", "center": [0.5] * (dim - 1) + [0.4], "semi_axes": [0.2] * dim}
+    for obstacle in (plate, sphere):
+        pos, rho, hydrostatic = built([tank], [obstacle])
+        assert np.any((pos[-1] < 0.2) & np.all(np.abs(pos[:-1] - 0.5) < 0.1, axis=0))  # fluid under it
+        assert np.array_equal(rho, hydrostatic(0.8))
+    wall = {"kind": "box", "min": [0.4] + [0.0] * (dim - 1), "max": [0.6] + [1.0] * (dim - 1)}
+    left, right = dict(plate, max=[0.35] + plate["max"][1:]), dict(plate, min=[0.65] + plate["min"][1:])
+    left["min"], right["max"] = [0.1] + plate["min"][1:], [0.9] + plate["max"][1:]
+    pos, rho, hydrostatic = built([box([0.0, 0.0], [1.0, 0.5]), dict(box([0.0, 0.5], [1.0, 0.8]),
+                                   max=[0.4] + [1.0] * (dim - 2) + [0.8])], [wall, left, right])
+    assert np.array_equal(rho, hydrostatic(np.where(pos[0] < 0.5, 0.8, 0.5)))
+    pos, rho, hydrostatic = built([box([0.0, 0.0], [1.0, 1.0])], [plate], lid=True)  # full: no free surface
+    under = (pos[-1] < 0.3) & np.all((pos[:-1] > 0.3) & (pos[:-1] < 0.7), axis=0)
+    # under the plate: dx/2 (and column_depths' 1e-9 dx) above the highest particle, the plate's underside
+    assert np.allclose(rho, hydrostatic(np.where(under, 0.3, 1.0)), rtol=1e-10, atol=0)
+    column = box([0.0, 0.0], [0.3, 1.0])
+    pos, rho, hydrostatic = built([column, box([0.3, 0.0], [1.0, 0.2])], [], lid=True)  # a dam column at a lid
+    inside = np.all(pos[:-1] < 0.3, axis=0)
+    assert np.allclose(rho[inside], hydrostatic(1.0)[inside], rtol=1e-12, atol=0)
+
+
 def test_hydrostatic_below_a_sloped_top():
     """A block whose top is not level (a polygon's tilted surface: a sloshing tank started from rest) starts at
     rho0 g depth below its own column's top, the column's highest particle + dx/2, not below the block's
