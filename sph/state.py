@@ -224,7 +224,9 @@ def column_depths(pts, depth_top, k, up, dx, capped=None):
     z_s the free surface of its body (fluid connected through faces, edges or corners), so its top is that of
     the body's horizontally nearest uncapped column (the highest where several share a place), or its own
     where that lies higher (fluid pressed against a lid above the body's surface: a column that is not at
-    rest, kept as drawn). A body with no uncapped column (a closed box, full) keeps its own tops."""
+    rest, kept as drawn). A body with no uncapped column (a closed box, full) takes its highest top, the lid's, in
+    every column: p = rho0 |g| (z_lid - z) under an obstacle in it as beside it (it kept its own tops, the
+    obstacle's underside: 1.7 kPa under a plate 0.6 m below the lid against 8.6 kPa beside it)."""
     if pts.shape[1] == 0:
         return depth_top
     idx = np.rint((pts - pts.min(axis=1, keepdims=True)) / dx).astype(np.int64)  # lattice indices
@@ -259,7 +261,8 @@ def _free_surface_tops(idx, highest, top, capped, k):
     top = top.copy()
     for b in np.unique(body[capped]):
         free = np.flatnonzero((body == b) & ~capped)
-        if free.size == 0:  # enclosed and full: no free surface
+        if free.size == 0:  # enclosed and full: no free surface, p = 0 at its highest point (the lid)
+            top[body == b] = top[body == b].max()
             continue
         free = free[np.argsort(-top[free], kind="stable")]  # the highest first, so unique keeps it
         free = free[np.unique(across[free], axis=0, return_index=True)[1]]

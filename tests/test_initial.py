@@ -150,8 +150,9 @@ def test_hydrostatic_under_a_submerged_obstacle(dim):
     """Fluid under a submerged obstacle (a box, a disc or sphere) starts at rho0 g (z_s - z), z_s the free
     surface of its body, as beside it: its column's top was the obstacle's underside, 245 Pa under a box 0.5 m
     deep against 5150 Pa beside it (2D, resolution 20; session 26), and the floor under it rang 2.9-12.1 kPa.
-    Two tanks parted by a wall take each its own level; a closed box full of fluid (no free surface) and a
-    column pressed against a lid above its body's surface keep their own columns' tops, as before."""
+    Two tanks parted by a wall take each its own level; a closed box full of fluid (no free surface) starts at
+    rho0 g (z_lid - z), under a plate too (it took the plate's underside there); a column pressed against a lid
+    above its body's surface keeps its own column's top."""
     from sph.initial import density_from_pressure
 
     def box(lo, hi):  # (across, height) -> the box, across on every horizontal axis
@@ -182,8 +183,8 @@ def test_hydrostatic_under_a_submerged_obstacle(dim):
     assert np.array_equal(rho, hydrostatic(np.where(pos[0] < 0.5, 0.8, 0.5)))
     pos, rho, hydrostatic = built([box([0.0, 0.0], [1.0, 1.0])], [plate], lid=True)  # full: no free surface
     under = (pos[-1] < 0.3) & np.all((pos[:-1] > 0.3) & (pos[:-1] < 0.7), axis=0)
-    # under the plate: dx/2 (and column_depths' 1e-9 dx) above the highest particle, the plate's underside
-    assert np.allclose(rho, hydrostatic(np.where(under, 0.3, 1.0)), rtol=1e-10, atol=0)
+    # p = 0 at the lid, under the plate as beside it (it started from the plate's underside: 1.7 kPa, not 8.6)
+    assert under.any() and np.array_equal(rho, hydrostatic(1.0))
     column = box([0.0, 0.0], [0.3, 1.0])
     pos, rho, hydrostatic = built([column, box([0.3, 0.0], [1.0, 0.2])], [], lid=True)  # a dam column at a lid
     inside = np.all(pos[:-1] < 0.3, axis=0)
