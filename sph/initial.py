@@ -6,11 +6,12 @@ hydrostatic   at rest (the default): p = rho0 |g| depth below the top of the flu
               submerged obstacle) takes its top from its body's free surface, that of the horizontally nearest
               column of the same body that is not capped (where that lies above its own: fluid pressed against a
               lid above its body's surface keeps its own top), so p = rho0 |g| (z_s - z) under the obstacle as
-              beside it; a body with no free column (a closed box, full) takes its highest top (the lid) in every column;
-              rho through the inverse EOS; rho0 without gravity. A body of fluid that rests on nothing (no
-              wall or obstacle the next lattice point below any of its particles: a block or a drop released
-              above a floor or a pool) is in free fall, p = 0: rho0 (sph.state.free_falling; gravity along a
-              non-periodic axis, blocks without `initial.file`). A body resting anywhere keeps rho0 |g| depth.
+              beside it; a body with no free column (a closed box, full) takes its highest top (the lid) in
+              every column; rho through the inverse EOS; rho0 without gravity. A body of fluid (connected,
+              across periodic axes too) that rests on nothing (no wall or obstacle the next lattice point below
+              any of its particles: a block or a drop released above a floor or a pool) is in free fall,
+              p = 0: rho0 (sph.state.free_falling; gravity along a non-periodic axis, blocks without
+              `initial.file`). A body resting anywhere keeps rho0 |g| depth.
 uniform       rho = rho0 everywhere, even with gravity (a column that starts uncompressed and rings).
 taylor_green  u = U sin(k x) cos(k y), v = -U cos(k x) sin(k y) (w = 0 in 3D: the 2D vortex, extruded),
               p = rho0 U^2/4 (cos 2kx + cos 2ky), rho through the inverse EOS; k = 2 pi / (domain length in x)

@@ -210,7 +210,7 @@ def rings(center, semi_axes, dx):
 BYTES_PER_POINT = 64 * 8
 
 
-def column_depths(pts, depth_top, k, up, dx, capped=None):
+def column_depths(pts, depth_top, k, up, dx, capped=None, body=None):
     """The depth of lattice fluid particles pts (dim, n) below the top of the fluid column they stand in:
     along axis k (gravity's, `up` = +1 or -1 the sign of up), each run of particles dx apart is one column,
     whose top is the top of the block of its highest particle (depth_top: below each particle's own block's
@@ -224,9 +224,10 @@ def column_depths(pts, depth_top, k, up, dx, capped=None):
     z_s the free surface of its body (fluid connected through faces, edges or corners), so its top is that of
     the body's horizontally nearest uncapped column (the highest where several share a place), or its own
     where that lies higher (fluid pressed against a lid above the body's surface: a column that is not at
-    rest, kept as drawn). A body with no uncapped column (a closed box, full) takes its highest top, the lid's, in
-    every column: p = rho0 |g| (z_lid - z) under an obstacle in it as beside it (it kept its own tops, the
-    obstacle's underside: 1.7 kPa under a plate 0.6 m below the lid against 8.6 kPa beside it)."""
+    rest, kept as drawn). A body with no uncapped column (a closed box, full) takes its highest top, the lid's,
+    in every column: p = rho0 |g| (z_lid - z) under an obstacle in it as beside it (it kept its own tops, the
+    obstacle's underside: 1.7 kPa under a plate 0.6 m below the lid against 8.6 kPa beside it).
+    body (n,): each particle's body (sph.state.bodies), where capped is given."""
     if pts.shape[1] == 0:
         return depth_top
     idx = np.rint((pts - pts.min(axis=1, keepdims=True)) / dx).astype(np.int64)  # lattice indices
@@ -242,22 +243,19 @@ def column_depths(pts, depth_top, k, up, dx, capped=None):
     # the highest particle's block's top, per run; 1e-9 dx keeps a level top's own value (not its rounding)
     top = np.minimum(depth_top[order] + z, z + (0.5 + 1e-9) * dx)[last]
     if capped is not None and capped[order[last]].any():
-        top = _free_surface_tops(idx, order[last], top, capped[order[last]], k)
+        top = _free_surface_tops(idx[:, order[last]], body[order[last]], top, capped[order[last]], k)
     out = np.empty_like(depth_top)
     out[order] = top[run] - z
     return out
 
 
-def _free_surface_tops(idx, highest, top, capped, k):
-    """column_depths' run tops (top, per run; highest: each run's highest particle, capped: whether a solid is
-    above it), a capped run's raised to the top of its body's horizontally nearest uncapped run."""
-    from scipy import ndimage
+def _free_surface_tops(idx, body, top, capped, k):
+    """column_depths' run tops (top, per run; idx: the lattice indices of each run's highest particle, body:
+    its body, capped: whether a solid is above it), a capped run's raised to the top of its body's horizontally
+    nearest uncapped run."""
     from scipy.spatial import cKDTree
 
-    fluid = np.zeros(idx.max(axis=1) + 1, dtype=bool)
-    fluid[tuple(idx)] = True
-    body = ndimage.label(fluid, structure=np.ones((3,) * idx.shape[0]))[0][tuple(idx[:, highest])]
-    across = np.delete(idx[:, highest], k, axis=0).T  # each run's place across gravity, in dx
+    across = np.delete(idx, k, axis=0).T  # each run's place across gravity, in dx
     top = top.copy()
     for b in np.unique(body[capped]):
         free = np.flatnonzero((body == b) & ~capped)
@@ -281,21 +279,39 @@ def solid_next(pts, solid, k, step, dx):
     return nxt.ravel()
 
 
-def free_falling(pts, fluid, solid, k, up, dx):
-    """Which lattice points pts (dim, n: the whole lattice, walls and all) are fluid of a body in free fall
-    under gravity along axis k (`up` = +1 or -1 the sign of up): a body (fluid points connected through faces,
-    edges or corners) none of whose points has a solid one (a wall's, an obstacle's) the next lattice point
-    below it. It rests on nothing, so its start is p = 0 (rho0), not rho0 |g| depth: a block or a drop
-    released above a floor or a pool. A body that rests anywhere (a wet bed, a block on an obstacle, a drop
-    touching the pool) keeps its hydrostatic start in every column, an overhanging one too."""
+def bodies(fluid, periodic):
+    """Labels (> 0; 0 where not fluid) of the bodies of fluid, a boolean lattice array: fluid points connected
+    through faces, edges or corners (scipy.ndimage.label), and across the period of each axis where periodic
+    (the array spanning that period: a block that rests on the floor through the wrap is one body with the
+    part it leans on). The array is padded by one layer wrapped round each periodic axis, labelled, and each
+    padded copy's label joined to its original's (scipy.sparse.csgraph.connected_components)."""
     from scipy import ndimage
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
 
-    shape = tuple(np.rint((pts[:, -1] - pts[:, 0]) / dx).astype(np.int64) + 1)  # lattice(): meshgrid "ij"
-    body, n = ndimage.label(fluid.reshape(shape), structure=np.ones((3,) * len(shape)))
-    below = solid_next(pts, solid, k, -up, dx).reshape(shape)
-    resting = np.zeros(n + 1, dtype=bool)
+    pad = [(1, 1) if p else (0, 0) for p in periodic]
+    label, n = ndimage.label(np.pad(fluid, pad, mode="wrap"), structure=np.ones((3,) * fluid.ndim))
+    if not any(periodic):
+        return label
+    copy_of = np.pad(np.arange(fluid.size).reshape(fluid.shape), pad, mode="wrap")  # each cell's original
+    inner = tuple(slice(1, -1) if p else slice(None) for p in periodic)
+    own = label[inner].ravel()  # the label of each original cell
+    a, b = label[label > 0], own[copy_of[label > 0]]
+    comp = connected_components(coo_matrix((np.ones(a.size), (a, b)), shape=(n + 1, n + 1)), directed=False)[1]
+    return np.where(fluid, comp[label[inner]] + 1, 0)
+
+
+def free_falling(pts, body, solid, k, up, dx):
+    """Which lattice points pts (dim, n: the whole lattice, walls and all) are fluid of a body in free fall
+    under gravity along axis k (`up` = +1 or -1 the sign of up): a body (body: each point's, sph.state.bodies)
+    none of whose points has a solid one (a wall's, an obstacle's) the next lattice point below it. It rests on
+    nothing, so its start is p = 0 (rho0), not rho0 |g| depth: a block or a drop released above a floor or a
+    pool. A body that rests anywhere (a wet bed, a block on an obstacle, a drop
+    touching the pool) keeps its hydrostatic start in every column, an overhanging one too."""
+    below = solid_next(pts, solid, k, -up, dx)
+    resting = np.zeros(body.max() + 1, dtype=bool)
     resting[np.unique(body[below & (body > 0)])] = True
-    return (fluid.reshape(shape) & ~resting[body]).ravel()
+    return (body > 0) & ~resting[body]
 
 
 def available_memory():
@@ -423,11 +439,14 @@ def build_particles(scene):
         k, up = int(np.flatnonzero(gvec)[0]), int(-np.sign(gvec[gvec != 0][0]))
         solid = ~inner | no_fluid
         capped = solid_next(pts, solid, k, up, dx)[is_fluid]  # under a submerged obstacle, a lid
-        depth_top[is_fluid] = column_depths(pts[:, is_fluid], depth_top[is_fluid], k, up, dx, capped)
+        shape = tuple(np.rint((pts[:, -1] - pts[:, 0]) / dx).astype(np.int64) + 1)  # lattice(): meshgrid "ij"
+        body = bodies(is_fluid.reshape(shape), g["periodic"]).ravel()
+        depth_top[is_fluid] = column_depths(pts[:, is_fluid], depth_top[is_fluid], k, up, dx, capped,
+                                            body[is_fluid])
         # a body resting on nothing falls freely: no depth (p = 0). Not along a periodic axis (no floor), nor
         # beside a file's fluid (off the lattice: a block may rest on it)
         if not g["periodic"][k] and not scene["initial"]["file"]:
-            depth_top[free_falling(pts, is_fluid, solid, k, up, dx)] = np.nan
+            depth_top[free_falling(pts, body, solid, k, up, dx)] = np.nan
     vol = np.full(pts.shape[1], dx**dim)
     if scene["initial"]["file"]:  # fluid particles from a file (checked by the scene), volume dx^dim each
         fp, fv, frho, rows = read_particle_file(scene["initial"]["file"], dim, rows=True)

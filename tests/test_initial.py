@@ -397,3 +397,33 @@ def test_initial_vtp_on_a_plane_of_its_own(tmp_path):
     (tmp_path / "scene.toml").write_text(SCENE + 'file = "p.vtp"\n')
     P = build_particles(load_scene(tmp_path / "scene.toml"))
     assert P.n_fluid == 2 and np.allclose(np.sort(P.pos[0, P.fl > 0]), [0.15, 0.35])
+
+
+def test_bodies_join_across_a_periodic_axis():
+    """A body of fluid is connected across a periodic axis: a block that leans through the wrap on a column
+    standing on the floor rests (it started in free fall, p = 0, where rho0 g (0.5 - z) is its state, 1.7 kPa
+    deep), and fluid under a plate whose only way to the free surface is through the wrap (an L-shaped
+    obstacle in a periodic channel) takes that surface's top (it took the plate's underside: 1.7 kPa against
+    4.7); a body in the air across the wrap still falls freely (rho0)."""
+    from sph.initial import density_from_pressure
+
+    def built(blocks, obstacles=()):
+        d = {"case": {"name": "wrap", "dim": 2, "length_scale": 1.0},
+             "geometry": {"domain_min": [0.0, 0.0], "domain_max": [1.0, 1.0], "walls": ["y-"],
+                          "periodic": [True, False], "fluid": blocks, "obstacles": list(obstacles)},
+             "physics": {"gravity": [0.0, -9.81]}, "numerics": {"resolution": 20.0, "t_end": 1.0}}
+        scene = scene_from_dict(d, name="wrap")
+        P = build_particles(scene)
+        f = P.fl > 0
+        return P.pos[:, f], P.rho[f], lambda top: density_from_pressure(scene, 1000.0 * 9.81 * (top - P.pos[1, f]))
+
+    def box(lo, hi):
+        return {"kind": "box", "min": lo, "max": hi}
+
+    pos, rho, hydrostatic = built([box([0.0, 0.0], [0.2, 0.5]), box([0.9, 0.3], [1.0, 0.5])])
+    assert np.any(pos[0] > 0.9) and np.array_equal(rho, hydrostatic(0.5))
+    plate, wall = box([0.5, 0.3], [1.0, 0.35]), box([0.4, 0.0], [0.5, 0.35])
+    pos, rho, hydrostatic = built([box([0.0, 0.0], [1.0, 0.6])], [plate, wall])
+    assert np.any((pos[0] > 0.5) & (pos[1] < 0.3)) and np.array_equal(rho, hydrostatic(0.6))
+    pos, rho, _ = built([box([0.0, 0.5], [0.2, 0.7]), box([0.9, 0.5], [1.0, 0.7])])
+    assert np.all(rho == 1000.0)
