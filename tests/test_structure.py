@@ -1,7 +1,7 @@
 """The import structure of sph/, validation/ and reports/, read statically with `ast` (imports inside
 functions and `try` blocks count): no module imports itself back through a chain of others, and the
 solver (sph/) knows nothing of the suite: only the command-line dispatcher sph/cli.py imports
-`validation` or `reports`.
+`validation` or `reports`. And pyproject declares what they and tools/ import, nothing more.
 """
 import ast
 from pathlib import Path
@@ -105,3 +105,46 @@ def test_solver_does_not_import_the_suite():
     bad = sorted(f"{m} imports {t}" for m, ts in import_graph().items() if m.split(".")[0] == "sph"
                  and m != DISPATCHER for t in ts if t.split(".")[0] in ("validation", "reports"))
     assert not bad, "; ".join(bad)
+
+
+# pyproject's distributions whose import name differs, and the imports that come with a declared one
+IMPORT_NAME = {"scikit-image": "skimage", "dask": "distributed"}
+NOT_IMPORTED = {"tbb": "Numba's threading layer, loaded by numba"}
+COMES_WITH = {"llvmlite": "numba", "vtk": "pyvista", "vtkmodules": "pyvista",
+              "pysplashsurf": "optional: sph/surface/bench.py compares with it when installed"}
+
+
+def third_party_imports():
+    """{top-level module: [files]} imported by sph/, validation/, reports/ and tools/ outside the stdlib."""
+    import sys
+    out = {}
+    for folder in PACKAGES + ("tools",):
+        for p in sorted((REPO / folder).rglob("*.py")):
+            for node in ast.walk(ast.parse(p.read_text(), str(p))):
+                names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                         [node.module] if isinstance(node, ast.ImportFrom) and not node.level else [])
+                for n in names:
+                    top = n.split(".")[0]
+                    if top not in sys.stdlib_module_names and top not in PACKAGES + ("tools",):
+                        out.setdefault(top, []).append(str(p.relative_to(REPO)))
+    return out
+
+
+def test_declared_dependencies_are_the_imported_ones():
+    """`make setup` installs pyproject's dependencies and dev extras: each runtime dependency is imported
+    by the code (none installed for nothing), and every third-party import is declared."""
+    import re
+    import tomllib
+    proj = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+
+    def import_names(reqs):
+        dists = [re.match(r"[A-Za-z0-9_.-]+", r).group(0).lower() for r in reqs]
+        return {IMPORT_NAME.get(d, d.replace("-", "_")) for d in dists}
+
+    runtime = import_names(proj["dependencies"])
+    declared = runtime | import_names(proj["optional-dependencies"]["dev"])
+    used = third_party_imports()
+    unused = sorted(runtime - set(used) - set(NOT_IMPORTED))
+    assert not unused, f"declared in pyproject's dependencies, imported nowhere: {unused}"
+    undeclared = sorted(f"{m} ({used[m][0]})" for m in used if m not in declared | set(COMES_WITH))
+    assert not undeclared, f"imported, not in pyproject: {undeclared}"
