@@ -4,7 +4,9 @@
 
 - Molteni & Colagrossi 2009: c_ij = 0.
 - Fourtakas et al. 2019: c_ij = rho^H_ji = rho0 ((1 + rho0 g.(r_j - r_i)/B)^(1/gamma) - 1) (Tait;
-  rho0 g.(r_j - r_i)/c0^2 for the ideal gas), the hydrostatic part, so a tank at rest has none.
+  rho0 g.(r_j - r_i)/c0^2 for the ideal gas), the hydrostatic part, so a tank at rest has almost none. Not
+  antisymmetric in a pair (side j takes rho0 ((1 - x)^(1/gamma) - 1)): both sides add the power's even part, a net
+  density source ~ h that lifts a still tank's level (a 1 m tank: its floor +3 % over 100 s, cases/README.md).
 - Antuono et al. 2010 / Marrone et al. 2011: psi_ij = 2 (rho_j - rho_i) r_ji/r^2 - (<grad rho>_i +
   <grad rho>_j), i.e. c_ij = -(g_i + g_j).r_ij / 2 with the renormalised gradients g (pass
   density_gradient): zero for a linear density field, so it also holds a tank at rest.
