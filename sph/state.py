@@ -270,13 +270,12 @@ def _free_surface_tops(idx, body, top, capped, k):
     return top
 
 
-def solid_next(pts, solid, k, step, dx):
-    """Whether the next lattice point along axis k (`step` = +1 or -1) from each point of pts (dim, n: the whole
-    lattice, meshgrid "ij" as lattice() makes it) is solid; False past the lattice's edge."""
-    shape = tuple(np.rint((pts[:, -1] - pts[:, 0]) / dx).astype(np.int64) + 1)
-    nxt = np.roll(solid.reshape(shape), -step, axis=k)  # nxt[i] = solid[i + step] along k
+def solid_next(solid, k, step):
+    """Whether the next lattice point along axis k (`step` = +1 or -1) of each point of solid (a boolean lattice
+    array, meshgrid "ij" as lattice() makes it) is solid; False past the lattice's edge."""
+    nxt = np.roll(solid, -step, axis=k)  # nxt[i] = solid[i + step] along k
     np.moveaxis(nxt, k, 0)[-1 if step > 0 else 0] = False
-    return nxt.ravel()
+    return nxt
 
 
 def bodies(fluid, periodic):
@@ -301,14 +300,14 @@ def bodies(fluid, periodic):
     return np.where(fluid, comp[label[inner]] + 1, 0)
 
 
-def free_falling(pts, body, solid, k, up, dx):
-    """Which lattice points pts (dim, n: the whole lattice, walls and all) are fluid of a body in free fall
+def free_falling(body, solid, k, up):
+    """Which points of the lattice (body, solid: lattice arrays, walls and all) are fluid of a body in free fall
     under gravity along axis k (`up` = +1 or -1 the sign of up): a body (body: each point's, sph.state.bodies)
     none of whose points has a solid one (a wall's, an obstacle's) the next lattice point below it. It rests on
     nothing, so its start is p = 0 (rho0), not rho0 |g| depth: a block or a drop released above a floor or a
     pool. A body that rests anywhere (a wet bed, a block on an obstacle, a drop
     touching the pool) keeps its hydrostatic start in every column, an overhanging one too."""
-    below = solid_next(pts, solid, k, -up, dx)
+    below = solid_next(solid, k, -up)
     resting = np.zeros(body.max() + 1, dtype=bool)
     resting[np.unique(body[below & (body > 0)])] = True
     return (body > 0) & ~resting[body]
@@ -437,16 +436,16 @@ def build_particles(scene):
             depth_top[inside] = top - up @ pts[:, inside]
     if gnorm > 0 and np.count_nonzero(gvec) == 1:  # a block under another: the depth below the column's top
         k, up = int(np.flatnonzero(gvec)[0]), int(-np.sign(gvec[gvec != 0][0]))
-        solid = ~inner | no_fluid
-        capped = solid_next(pts, solid, k, up, dx)[is_fluid]  # under a submerged obstacle, a lid
         shape = tuple(np.rint((pts[:, -1] - pts[:, 0]) / dx).astype(np.int64) + 1)  # lattice(): meshgrid "ij"
-        body = bodies(is_fluid.reshape(shape), g["periodic"]).ravel()
+        solid = (~inner | no_fluid).reshape(shape)
+        capped = solid_next(solid, k, up).ravel()[is_fluid]  # under a submerged obstacle, a lid
+        body = bodies(is_fluid.reshape(shape), g["periodic"])
         depth_top[is_fluid] = column_depths(pts[:, is_fluid], depth_top[is_fluid], k, up, dx, capped,
-                                            body[is_fluid])
+                                            body.ravel()[is_fluid])
         # a body resting on nothing falls freely: no depth (p = 0). Not along a periodic axis (no floor), nor
         # beside a file's fluid (off the lattice: a block may rest on it)
         if not g["periodic"][k] and not scene["initial"]["file"]:
-            depth_top[free_falling(pts, body, solid, k, up, dx)] = np.nan
+            depth_top[free_falling(body, solid, k, up).ravel()] = np.nan
     vol = np.full(pts.shape[1], dx**dim)
     if scene["initial"]["file"]:  # fluid particles from a file (checked by the scene), volume dx^dim each
         fp, fv, frho, rows = read_particle_file(scene["initial"]["file"], dim, rows=True)
