@@ -157,6 +157,7 @@ def main_surface(argv=None) -> int:
     """Entry point of ``sph surface``; returns the exit code (0 ok, 2 bad input)."""
     from .api import estimate_dx, surface_from_particles
     from .grid import GridTooLargeError
+    from .particles import COLOUR_SPACING, COUNT_SPACING
 
     try:
         a = _parser().parse_args(argv)
@@ -190,7 +191,8 @@ def main_surface(argv=None) -> int:
             # blamed --dx: a new user's, session 26)
             raise _BadInput("no surface: --spacing %g is %.3g dx, a grid too coarse for the field (the %s method's "
                             "default is %g dx); dx = %g (%s)" % (a.spacing, a.spacing / dx, a.method,
-                                                                 2.0 if a.method == "count" else 0.5, dx, source))
+                                                                 COUNT_SPACING if a.method == "count" else COLOUR_SPACING,
+                                                                 dx, source))
         if mesh.n_cells == 0 and len(pts) > 0:
             raise _BadInput("no surface at --iso %g: the field stays below it everywhere (it is ~1 inside the "
                             "fluid; default 0.5)" % a.iso if a.iso is not None else
