@@ -165,31 +165,37 @@ def test_only_a_run_on_one_thread_of_several_is_tried():
         numba.set_num_threads(old)
 
 
-def test_a_run_with_a_thread_trial_gives_the_numbers_of_one_thread(monkeypatch, tmp_path):
+@pytest.fixture
+def two_threads(monkeypatch):
+    """Numba on 2 threads for a run_scene test (the caller's count restored after) and SPH_PARALLEL_MIN_PARTICLES
+    unset, so that the run's threads follow the scene; skips on one Numba thread (no trial to make)."""
+    import numba
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one Numba thread on this machine: no trial to make")
+    monkeypatch.delenv("SPH_PARALLEL_MIN_PARTICLES", raising=False)
+    old = numba.get_num_threads()
+    numba.set_num_threads(2)
+    yield
+    numba.set_num_threads(old)
+
+
+def test_a_run_with_a_thread_trial_gives_the_numbers_of_one_thread(monkeypatch, tmp_path, two_threads):
     """run_scene with numerics.threads = 0 below the particle threshold and 2 threads available: the trial
     (forced here: every chunk timed) runs chunks on 1 and 2 threads, says which it kept and its figures in
     summary.json, and the run's diagnostics equal a run on one thread to the bit."""
     import numba
     import pandas as pd
-    import pytest
 
     from sph.run import run_scene
     from sph.scene import load_scene
 
-    if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.skip("one Numba thread on this machine: no trial to make")
     monkeypatch.setattr(threads, "TRY_MS", 0.0)
     monkeypatch.setattr(threads.ThreadTrial, "MIN_S", 0.0)
-    monkeypatch.delenv("SPH_PARALLEL_MIN_PARTICLES", raising=False)
     ov = ["numerics.resolution=10", "numerics.t_end=0.1", "output.interval=0.01", "output.particles=false"]
-    old = numba.get_num_threads()
-    numba.set_num_threads(2)
-    try:
-        auto, _ = run_scene(load_scene(DAM, ov), tmp_path / "auto", progress=False)
-        one, _ = run_scene(load_scene(DAM, ov + ["numerics.threads=1"]), tmp_path / "one", progress=False)
-        assert numba.get_num_threads() == 2  # the caller's threads are restored
-    finally:
-        numba.set_num_threads(old)
+    auto, _ = run_scene(load_scene(DAM, ov), tmp_path / "auto", progress=False)
+    one, _ = run_scene(load_scene(DAM, ov + ["numerics.threads=1"]), tmp_path / "one", progress=False)
+    assert numba.get_num_threads() == 2  # the caller's threads are restored
     assert auto["status"] == one["status"] == "ok"
     assert set(auto["threads_trial_ms_per_step"]) == {1, 2} and auto["threads"] in (1, 2)
     assert auto["threads_trial"] == "done" and sum(auto["threads_steps"].values()) == auto["steps"]
@@ -220,27 +226,17 @@ def test_the_trial_says_what_happened(monkeypatch):
     assert r["threads_trial_ms_per_step"] == pytest.approx({1: 1.0, 2: 0.5})
 
 
-def test_a_run_that_ends_inside_its_trial_says_so(monkeypatch, tmp_path):
+def test_a_run_that_ends_inside_its_trial_says_so(monkeypatch, tmp_path, two_threads):
     """run_scene on 2 threads whose trial cannot finish (TRIALS chunks each, more than the run has): summary.json
     says the trial was under way, no thread count kept, and the steps on 1 and 2 threads, which add up to the run's."""
-    import numba
-
     from sph.run import run_scene
     from sph.scene import load_scene
 
-    if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.skip("one Numba thread on this machine: no trial to make")
     monkeypatch.setattr(threads, "TRY_MS", 0.0)
     monkeypatch.setattr(threads.ThreadTrial, "MIN_S", 0.0)
     monkeypatch.setattr(threads.ThreadTrial, "TRIALS", 10**6)
-    monkeypatch.delenv("SPH_PARALLEL_MIN_PARTICLES", raising=False)
     ov = ["numerics.resolution=10", "numerics.t_end=0.02", "output.interval=0.01", "output.particles=false"]
-    old = numba.get_num_threads()
-    numba.set_num_threads(2)
-    try:
-        s, _ = run_scene(load_scene(DAM, ov), tmp_path / "run", progress=False)
-    finally:
-        numba.set_num_threads(old)
+    s, _ = run_scene(load_scene(DAM, ov), tmp_path / "run", progress=False)
     assert s["status"] == "ok" and s["threads"] is None and s["threads_trial"] == "under way"
     assert s["threads_trial_ms_per_step"] == {} and set(s["threads_steps"]) == {1, 2}
     assert sum(s["threads_steps"].values()) == s["steps"]
@@ -248,28 +244,18 @@ def test_a_run_that_ends_inside_its_trial_says_so(monkeypatch, tmp_path):
     assert on_disk["threads"] is None and on_disk["threads_trial"] == "under way"
 
 
-def test_the_chunk_that_compiles_the_time_loop_is_not_timed(monkeypatch, tmp_path):
+def test_the_chunk_that_compiles_the_time_loop_is_not_timed(monkeypatch, tmp_path, two_threads):
     """The first chunk (one step and the time loop's compile, or its load from the cache: 39 ms) was timed, so every
     run with a trial began it at once, whatever its steps took (dam_break_2d at resolution 20: 39 ms per step)."""
-    import numba
-
     from sph.run import run_scene
     from sph.scene import load_scene
 
-    if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.skip("one Numba thread on this machine: no trial to make")
     chunks = []
     after_chunk = threads.ThreadTrial.after_chunk
     monkeypatch.setattr(threads.ThreadTrial, "after_chunk",
                         lambda t, n, sec: (chunks.append((n, sec)), after_chunk(t, n, sec)))
-    monkeypatch.delenv("SPH_PARALLEL_MIN_PARTICLES", raising=False)
-    old = numba.get_num_threads()
-    numba.set_num_threads(2)
-    try:
-        s, _ = run_scene(load_scene(DAM, ["numerics.resolution=10", "numerics.t_end=0.005", "output.particles=false"]),
-                         tmp_path / "run", progress=False)
-    finally:
-        numba.set_num_threads(old)
+    s, _ = run_scene(load_scene(DAM, ["numerics.resolution=10", "numerics.t_end=0.005", "output.particles=false"]),
+                     tmp_path / "run", progress=False)
     assert chunks[0] == (1, None) and all(sec is not None for _, sec in chunks[1:])
     assert sum(n for n, _ in chunks) == s["steps"] == sum(s["threads_steps"].values())
 
